@@ -1,0 +1,5 @@
+import sys
+
+from auxhil.cli import main
+
+sys.exit(main())

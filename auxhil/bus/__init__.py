@@ -1,0 +1,1 @@
+"""The bus layer: mapping, DBC codec, recorder (python-can + cantools)."""

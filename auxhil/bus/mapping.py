@@ -1,0 +1,200 @@
+"""The ``mapping:`` parameter section: which frame signal feeds which plant input.
+
+The bus layer knows names only through this section.  It says
+
+* which databases to load (``databases``: DBC, KCD, SYM, ARXML, anything
+  ``cantools.database.load_file`` reads; paths relative to the parameter file
+  that names them),
+* for every plant input that comes from the bus: the message and signal, the
+  bus role (``main`` or ``lin``, the optional second interface), a factor
+  (plant value = factor x signal value, for a database in other units), the
+  receive timeout, the message's alive-counter signal and the fallback value,
+* for every message the simulator sends: its bus role, alive-counter signal
+  and which plant output feeds which of its signals,
+* the status heartbeat and diagnostics messages,
+* ``measured``: signals of a recorded log that hold measured device outputs
+  (``auxhil validate`` compares them with the simulation).
+
+These dataclasses only check what can be checked without the databases
+(known plant input names, positive timeouts, ...).  Names inside the
+databases and the plant's outputs are resolved by
+:meth:`auxhil.bus.codec.Codec.from_config`, which lists every problem in one
+:class:`~auxhil.errors.ConfigError`.
+
+This module must not import :mod:`auxhil.config` at module level:
+``auxhil.config`` imports it for ``CORE_SECTIONS``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Literal
+
+from auxhil.params import ParameterError
+from auxhil.signals import INPUTS
+
+#: bus roles: the main CAN interface and the optional second (LIN) interface
+Role = Literal["main", "lin"]
+ROLES: tuple[str, ...] = ("main", "lin")
+
+
+def _check_factor(problems: list[tuple[str, str]], factor: float) -> None:
+    if not (math.isfinite(factor) and factor != 0.0):
+        problems.append(("factor", f"expected a finite number other than 0, but got {factor!r}"))
+
+
+@dataclass(frozen=True)
+class InputMap:
+    """Where one plant input comes from."""
+
+    #: message name in one of the databases
+    message: str
+    #: signal name in that message
+    signal: str
+    #: bus role the message arrives on: ``main`` or ``lin``
+    bus: Role
+    #: plant value = factor x decoded signal value (1.0 when the units agree)
+    factor: float
+    #: receive timeout, s; null = ``mapping.timeout_cycles`` x the message's cycle time
+    timeout_s: float | None
+    #: the message's alive-counter signal; null = the message has none
+    alive: str | None
+    #: value after a timeout, in the plant input's unit; null = the ``inputs`` section's value
+    fallback: float | None
+
+    def __post_init__(self) -> None:
+        problems: list[tuple[str, str]] = []
+        _check_factor(problems, self.factor)
+        if self.timeout_s is not None and not (math.isfinite(self.timeout_s) and self.timeout_s > 0):
+            problems.append(("timeout_s", f"expected a number > 0 or null, but got {self.timeout_s!r}"))
+        if self.fallback is not None and math.isnan(self.fallback):
+            problems.append(("fallback", f"expected a number or null, but got {self.fallback!r}"))
+        if problems:
+            raise ParameterError(problems)
+
+
+@dataclass(frozen=True)
+class OutputMessageMap:
+    """One message the simulator sends, keyed by its name in ``mapping.outputs``."""
+
+    #: bus role to send it on: ``main`` or ``lin``
+    bus: Role
+    #: alive-counter signal, incremented by one per send; null = none
+    alive: str | None
+    #: database signal name -> plant output name
+    signals: Mapping[str, str]
+    #: database signal name -> factor (plant value = factor x signal value); absent = 1
+    factors: Mapping[str, float]
+
+    def __post_init__(self) -> None:
+        problems: list[tuple[str, str]] = []
+        for name, factor in self.factors.items():
+            if not (math.isfinite(factor) and factor != 0.0):
+                problems.append((f"factors.{name}", f"expected a finite number other than 0, but got {factor!r}"))
+            elif name not in self.signals:
+                problems.append((f"factors.{name}", "expected a signal named in signals, but got an unmapped one"))
+        if problems:
+            raise ParameterError(problems)
+
+
+@dataclass(frozen=True)
+class StatusMap:
+    """The ``SIM_Status`` heartbeat: signal names (null = not in the message)."""
+
+    #: message name
+    message: str
+    #: bus role
+    bus: Role
+    #: alive counter signal
+    alive: str | None
+    #: overrun count signal (saturating)
+    overruns: str | None
+    #: worst frame compute time signal, us
+    worst_compute_us: str | None
+    #: device fault bits signal
+    fault_flags: str | None
+    #: input timeout bits signal (bit i = i-th mapped input in signals.INPUTS order)
+    timeout_flags: str | None
+
+
+@dataclass(frozen=True)
+class DiagnosticsMap:
+    """The receive-path diagnostics message: counters modulo the signal's range + 1."""
+
+    #: message name
+    message: str
+    #: bus role
+    bus: Role
+    #: alive counter signal
+    alive: str | None
+    #: flag bits since the previous send: 1 input clamped, 2 output replaced, 4 malformed, 8 unknown id
+    flags: str | None
+    #: wrong length or undecodable frames
+    malformed: str | None
+    #: remote frames
+    remote: str | None
+    #: error frames
+    error_frames: str | None
+    #: CAN FD frames for a classic message
+    fd_frames: str | None
+    #: frames with an id no mapping subscribes
+    unknown_ids: str | None
+    #: decoded inputs clamped plus non-finite outputs replaced
+    value_faults: str | None
+    #: failed sends and bus errors the runtime reports
+    bus_errors: str | None
+
+
+@dataclass(frozen=True)
+class MeasuredMap:
+    """A measured device output in a recorded log (``auxhil validate``)."""
+
+    #: message name
+    message: str
+    #: signal name
+    signal: str
+    #: bus role (for a log: which channel role it was recorded on; logs are read as ``main``)
+    bus: Role
+    #: plant value = factor x decoded signal value
+    factor: float
+
+    def __post_init__(self) -> None:
+        problems: list[tuple[str, str]] = []
+        _check_factor(problems, self.factor)
+        if problems:
+            raise ParameterError(problems)
+
+
+@dataclass(frozen=True)
+class MappingParams:
+    """The whole ``mapping:`` section."""
+
+    #: database files, relative to the parameter file that names them
+    databases: tuple[str, ...]
+    #: default receive timeout in cycle times of the input's message
+    timeout_cycles: float
+    #: plant input name -> where it comes from (inputs not named keep their defaults)
+    inputs: Mapping[str, InputMap]
+    #: message name -> what the simulator sends in it
+    outputs: Mapping[str, OutputMessageMap]
+    #: heartbeat; null = none
+    status: StatusMap | None
+    #: receive-path diagnostics; null = none
+    diagnostics: DiagnosticsMap | None
+    #: plant output name -> measured signal in a log
+    measured: Mapping[str, MeasuredMap]
+
+    def __post_init__(self) -> None:
+        problems: list[tuple[str, str]] = []
+        if not self.databases:
+            problems.append(("databases", "expected at least one database file, but got an empty list"))
+        if not (math.isfinite(self.timeout_cycles) and self.timeout_cycles >= 1.0):
+            problems.append(("timeout_cycles", f"expected a number >= 1, but got {self.timeout_cycles!r}"))
+        for name in self.inputs:
+            if name not in INPUTS or name == "alternator_lin_age_s":
+                known = ", ".join(n for n in INPUTS if n != "alternator_lin_age_s")
+                problems.append((f"inputs.{name}", f"expected a plant input name ({known}), but got an unknown name"))
+        if problems:
+            raise ParameterError(problems)

@@ -1,0 +1,73 @@
+"""The ``auxhil`` command: one module per subcommand (cantools style).
+
+Each subcommand module has ``add_subparser(subparsers)`` which registers the
+subcommand and sets ``func`` (``args -> int``) as its default.  Exit codes:
+0 success, 1 refused input (``error: ...`` on stderr, no traceback unless
+``--debug``), 2 usage error (argparse's own).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import sys
+from collections.abc import Sequence
+
+from auxhil import __version__
+from auxhil.errors import AuxhilError
+
+LOG = logging.getLogger(__name__)
+
+#: subcommand modules under ``auxhil.cli``, in ``--help`` order
+SUBCOMMANDS: tuple[str, ...] = (
+    "simulate",
+    "check",
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="auxhil",
+        description="HiL simulator of an engine's belt-driven auxiliary devices.",
+    )
+    parser.add_argument("--version", action="version", version=f"auxhil {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks and debug logging")
+    parser.add_argument(
+        "-v", "--verbose", action="count", default=0, help="more logging (-v info, -vv debug)"
+    )
+    subparsers = parser.add_subparsers(title="subcommands", dest="command", metavar="COMMAND")
+    subparsers.required = True
+    for name in SUBCOMMANDS:
+        module = importlib.import_module(f"auxhil.cli.{name}")
+        module.add_subparser(subparsers)
+    return parser
+
+
+def _configure_logging(verbose: int, debug: bool) -> None:
+    level = logging.WARNING
+    if verbose == 1:
+        level = logging.INFO
+    elif verbose >= 2 or debug:
+        level = logging.DEBUG
+    logging.basicConfig(level=level, format="%(asctime)s %(levelname)s %(name)s: %(message)s", stream=sys.stderr)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    _configure_logging(args.verbose, args.debug)
+    try:
+        code: int = args.func(args)
+    except AuxhilError as err:
+        if args.debug:
+            raise
+        sys.stderr.write(f"error: {err}\n")
+        return 1
+    except KeyboardInterrupt:
+        return 130
+    return code
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

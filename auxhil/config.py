@@ -1,0 +1,268 @@
+"""Loading and checking the parameter file (``config/default.yaml``).
+
+The file is plain YAML (``yaml.safe_load``) with one mapping per section:
+``runtime``, ``belt``, ``inputs`` and every section a device owns
+(``auxhil.devices.registry()``).  :func:`load_config` turns it into a frozen
+:class:`Config` or raises one :class:`~auxhil.errors.ConfigError` that lists
+every bad key path.  Dotted overrides (``pump.vanes=12``) are applied to the
+raw data before checking, so an override is checked like a file value.
+"""
+
+from __future__ import annotations
+
+import copy
+import logging
+import math
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any, Literal, TypeVar
+
+import yaml
+
+from auxhil.errors import ConfigError
+from auxhil.params import Checks, build_into
+from auxhil.plant.belt import BeltParams
+from auxhil.runtime.busparams import BusParams
+from auxhil.signals import INPUTS
+
+LOG = logging.getLogger(__name__)
+
+T = TypeVar("T")
+
+#: the parameter file shipped with auxhil
+DEFAULT_CONFIG = Path(__file__).resolve().parent.parent / "config" / "default.yaml"
+
+
+@dataclass(frozen=True)
+class RuntimeParams:
+    #: real-time frame, s (thesis 5.2: the dSPACE step of 1.6 ms)
+    frame_s: float
+    #: default step of the high-resolution (mil) fidelity, s
+    mil_step_s: float
+    #: what an overrun (frame ending after the next deadline) leads to: skip missed frames, or stop
+    overrun_policy: Literal["skip", "stop"]
+    #: busy-wait this long before each deadline instead of sleeping, s (0 = sleep only)
+    spin_s: float
+    #: SCHED_FIFO priority of the daemon, 1..99; 0 = normal scheduling
+    realtime_priority: int
+    #: CPUs the daemon is pinned to; empty = all
+    cpu_affinity: tuple[int, ...]
+    #: mlockall(MCL_CURRENT | MCL_FUTURE) so that no page fault hits a frame
+    lock_memory: bool
+    #: gc.freeze() after start-up, automatic collection off, young generations collected between frames
+    gc_freeze: bool
+    #: frame statistics logged every, s (0 = only on exit)
+    stats_interval_s: float
+    #: one-line live status on stderr every, s (0 = none)
+    status_interval_s: float
+    #: most overruns per status interval for the loop to count as healthy (sd_notify WATCHDOG=1), count
+    watchdog_max_overruns: int
+
+    def __post_init__(self) -> None:
+        c = Checks(self)
+        c.in_range("frame_s", 1e-5, 1.0)
+        c.in_range("mil_step_s", 1e-7, 1e-2)
+        c.in_range("spin_s", 0.0, 0.01)
+        c.check("spin_s", self.spin_s < self.frame_s, "less than frame_s")
+        c.in_range("realtime_priority", 0, 99)
+        c.check("cpu_affinity", all(isinstance(v, int) and v >= 0 for v in self.cpu_affinity), "CPU numbers >= 0")
+        c.in_range("stats_interval_s", 0.0, 86400.0)
+        c.in_range("status_interval_s", 0.0, 86400.0)
+        c.in_range("watchdog_max_overruns", 0, 1_000_000)
+        c.done()
+
+
+@dataclass(frozen=True)
+class InputParams:
+    """Value of every plant input when nothing (scenario, bus) sets it."""
+
+    #: crankshaft speed, rpm
+    engine_speed_rpm: float
+    #: engine torque (belt torque mode), Nm
+    engine_torque_nm: float
+    #: electrical consumers' demand, W
+    electrical_load_w: float
+    #: LIN target voltage, V
+    alternator_setpoint_v: float
+    #: LIN load-response-control ramp, s (0 = off)
+    alternator_lrc_s: float
+    #: LIN excitation current limit, A
+    alternator_exc_limit_a: float
+    #: compressor clutch, 0/1
+    ac_clutch: float
+    #: compressor control-valve duty, 0..1
+    ac_duty: float
+    #: cooling demand (internal control), 0..1
+    ac_cooling_demand: float
+    #: steering pump valve duty, 0..1 (1 = closed)
+    pump_valve_duty: float
+    #: driver's steering torque, Nm
+    steering_torque_nm: float
+    #: compressor mean-torque limit, Nm; null = no limit
+    ac_torque_limit_nm: float | None
+    #: time since the last LIN master frame, s (0 = fresh; the daemon sets it)
+    alternator_lin_age_s: float
+
+    def __post_init__(self) -> None:
+        c = Checks(self)
+        for name, sig in INPUTS.items():
+            value = getattr(self, name)
+            if value is None:
+                continue
+            c.in_range(name, sig.minimum, sig.maximum) if math.isfinite(sig.maximum) else c.at_least(
+                name, sig.minimum
+            )
+        c.done()
+
+    def as_dict(self) -> dict[str, float]:
+        """Every input as a float; a missing torque limit is ``inf``."""
+        out = {}
+        for f in fields(self):
+            value = getattr(self, f.name)
+            out[f.name] = math.inf if value is None else float(value)
+        return out
+
+
+#: sections that are not a device's
+CORE_SECTIONS: dict[str, type] = {
+    "runtime": RuntimeParams,
+    "belt": BeltParams,
+    "inputs": InputParams,
+    "bus": BusParams,
+}
+
+
+def all_sections() -> dict[str, type]:
+    """Every section a parameter file must have: name -> parameter dataclass."""
+    from auxhil.devices import registry
+
+    sections = dict(CORE_SECTIONS)
+    for spec in registry():
+        sections.update(spec.sections)
+    return sections
+
+
+@dataclass(frozen=True)
+class Config:
+    """A checked parameter set.  Devices take their sections by name."""
+
+    #: the real-time runtime
+    runtime: RuntimeParams
+    #: the belt
+    belt: BeltParams
+    #: input defaults
+    inputs: InputParams
+    #: every section by name, the three above included
+    sections: Mapping[str, object]
+    #: the raw (override-applied) data, kept so that overrides can be layered
+    raw: Mapping[str, Any]
+    #: where it came from, for messages
+    source: str
+
+    def section(self, name: str, cls: type[T]) -> T:
+        """The section ``name``, which must be a ``cls``."""
+        value = self.sections[name]
+        if not isinstance(value, cls):
+            raise TypeError(f"expected section {name!r} to be {cls.__name__}, but got {type(value).__name__}")
+        return value
+
+    def with_overrides(self, overrides: Mapping[str, Any]) -> Config:
+        """A new config with dotted overrides applied and everything re-checked."""
+        return config_from_data(self.raw, overrides, source=self.source)
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """``"pump.vanes=12"`` -> ``("pump.vanes", 12)``; the value is parsed as YAML."""
+    key, sep, value = text.partition("=")
+    if not sep or not key.strip():
+        raise ConfigError([f"--set {text}: expected KEY=VALUE such as pump.vanes=12, but got {text!r}"])
+    try:
+        parsed = yaml.safe_load(value)
+    except yaml.YAMLError as err:
+        raise ConfigError([f"{key}: expected a YAML value, but got {value!r} ({err})"]) from err
+    return key.strip(), parsed
+
+
+def apply_overrides(data: Mapping[str, Any], overrides: Mapping[str, Any]) -> tuple[dict[str, Any], list[str]]:
+    """Deep-copied ``data`` with dotted ``overrides`` set; problems for unknown paths."""
+    out: dict[str, Any] = copy.deepcopy(dict(data))
+    problems: list[str] = []
+    for dotted, value in overrides.items():
+        parts = dotted.split(".")
+        node: Any = out
+        for i, part in enumerate(parts[:-1]):
+            if not isinstance(node, dict) or part not in node:
+                problems.append(f"{'.'.join(parts[: i + 1])}: expected an existing key to override, but got {dotted!r}")
+                break
+            node = node[part]
+        else:
+            if not isinstance(node, dict) or parts[-1] not in node:
+                problems.append(f"{dotted}: expected an existing key to override, but the key does not exist")
+            else:
+                node[parts[-1]] = value
+    return out, problems
+
+
+def config_from_data(
+    data: Any,
+    overrides: Mapping[str, Any] | None = None,
+    source: str = "<data>",
+) -> Config:
+    """Check raw parameter data (a mapping of sections); raise one ConfigError."""
+    if not isinstance(data, Mapping):
+        raise ConfigError([f"<top level>: expected a mapping of sections, but got {data!r}"], source)
+    problems: list[str] = []
+    raw, override_problems = apply_overrides(data, overrides or {})
+    problems.extend(override_problems)
+    wanted = all_sections()
+    for key in raw:
+        if key not in wanted:
+            problems.append(f"{key}: expected one of the sections {', '.join(wanted)}, but got an unknown section")
+    sections: dict[str, object] = {}
+    for name, cls in wanted.items():
+        if name not in raw:
+            problems.append(f"{name}: expected a section, but it is missing")
+            continue
+        built = build_into(cls, raw[name], name, problems)
+        if built is not None:
+            sections[name] = built
+    if problems:
+        raise ConfigError(problems, source)
+    return Config(
+        runtime=sections["runtime"],  # type: ignore[arg-type]
+        belt=sections["belt"],  # type: ignore[arg-type]
+        inputs=sections["inputs"],  # type: ignore[arg-type]
+        sections=sections,
+        raw=raw,
+        source=source,
+    )
+
+
+def read_yaml(path: Path) -> Any:
+    """``yaml.safe_load`` of a file; a missing or malformed file is a ConfigError."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as err:
+        raise ConfigError([f"{path}: expected a readable file, but got {err.strerror or err}"]) from err
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        raise ConfigError([f"{path}: expected valid YAML, but got {err}"]) from err
+
+
+def load_config(path: str | Path | None = None, overrides: Mapping[str, Any] | Iterable[str] | None = None) -> Config:
+    """Load and check a parameter file (the shipped default when ``path`` is None).
+
+    ``overrides`` is a mapping of dotted keys to values, or an iterable of
+    ``KEY=VALUE`` strings as the CLI's ``--set`` gives them.
+    """
+    p = Path(path) if path is not None else DEFAULT_CONFIG
+    data = read_yaml(p)
+    if overrides is None:
+        ov: Mapping[str, Any] = {}
+    elif isinstance(overrides, Mapping):
+        ov = overrides
+    else:
+        ov = dict(parse_override(o) for o in overrides)
+    return config_from_data(data, ov, source=str(p))

@@ -1,0 +1,371 @@
+"""The claw-pole machine: field circuit, EMF, three Y-connected phases, diode bridge.
+
+Thesis 4.2 with DESIGN notes 6 and 7:
+
+* field circuit (4.22): ``L_r di_f/dt + R_r i_f = u_f`` with
+  ``L_r = L_lr + L_mr``; ``u_f`` is the B+ voltage while the regulator's
+  switch is on and ``-V_fw`` (freewheeling diode) while it is off and current
+  flows (thesis 2.2.4, Figure 2.11);
+* electrical angle and speed ``theta = P/2 theta_m``, ``omega = P/2 omega_m``
+  (4.23);
+* rotor flux linkage of phase k ``psi cos(theta - phi_k)`` with
+  ``psi = L_sr i_f``, ``L_sr = k sqrt(L_mr L_ms)`` (4.27), (4.33), so the
+  speed voltage is ``e_k = omega psi sin(theta - phi_k)`` (4.29);
+* each phase ``L di_k/dt = e_k - R_s i_k - (v_k - v_n)`` (4.34) with the
+  equivalent inductance ``L = L_ls + 3/2 L_ms`` (DESIGN note 6: the
+  thesis's ``1/2 L_ms - L_ls`` in (4.33) is a slip);
+* a three-phase diode bridge (thesis 2.2.3) with a forward drop ``V_d`` per
+  diode: a phase whose current is positive sits at ``V_dc + V_d``, a negative
+  one at ``-V_d``, a phase without current floats until its potential forward
+  biases a diode;
+* torque from power (DESIGN note 7): ``T_em = sum e_k i_k / omega_m``, written
+  as ``P/2 psi sum sin(theta - phi_k) i_k`` so that nothing divides by the
+  speed; ``T_em omega_m = P_dc + copper + diode losses`` by construction;
+* friction (bearings, brushes) ``T_f0 tanh(omega_m / omega_s)`` and fan
+  windage ``k_w omega_m^2``.
+
+The transformer voltage of (4.28) (a changing field current) is left out, as
+the thesis does for steady operation: the field circuit and the stator
+exchange no energy, the field winding is a resistive-inductive load on B+.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from auxhil.params import Checks
+
+TWO_PI = 2.0 * math.pi
+_C120 = math.cos(TWO_PI / 3.0)  # -1/2
+_S120 = math.sin(TWO_PI / 3.0)  # sqrt(3)/2
+
+
+@dataclass(frozen=True)
+class MachineParams:
+    """Section ``alternator``: the machine, its bridge and the DC-link capacitor."""
+
+    #: number of rotor poles P, - (thesis 5.2.2: 12)
+    poles: int
+    #: stator phase resistance R_s, ohm
+    stator_resistance_ohm: float
+    #: stator leakage inductance L_ls, H
+    stator_leakage_inductance_h: float
+    #: stator magnetizing inductance L_ms, H
+    stator_magnetizing_inductance_h: float
+    #: field (rotor) winding resistance R_r, ohm
+    rotor_resistance_ohm: float
+    #: rotor leakage inductance L_lr, H
+    rotor_leakage_inductance_h: float
+    #: rotor magnetizing inductance L_mr, H
+    rotor_magnetizing_inductance_h: float
+    #: stator-rotor magnetic coupling coefficient k of L_sr = k sqrt(L_mr L_ms), -
+    coupling_coefficient: float
+    #: forward drop of one bridge diode V_d, V
+    diode_forward_drop_v: float
+    #: forward drop of the field's freewheeling diode V_fw, V
+    freewheel_diode_drop_v: float
+    #: capacitance of the DC link between bridge and battery, F
+    dc_link_capacitance_f: float
+    #: bearing and brush friction torque T_f0, Nm
+    friction_torque_nm: float
+    #: speed over which the friction torque builds up (tanh), rad/s
+    friction_smoothing_rad_s: float
+    #: fan windage coefficient k_w of T = k_w omega^2, Nm s^2/rad^2
+    windage_coefficient_nm_s2: float
+    #: rotor, fan and pulley moment of inertia, kg m^2
+    inertia_kg_m2: float
+    #: largest step of the in-cycle (mil) model, s (thesis 5.2.2: 0.15 ms for 1 rad)
+    mil_max_step_s: float
+    #: hil bridge map: points along the EMF / DC-voltage axis, -
+    hil_map_points_a: int
+    #: hil bridge map: points along the resistance / reactance axis, -
+    hil_map_points_b: int
+    #: hil bridge map: integration steps per electrical period when the map is generated, -
+    hil_map_steps_per_period: int
+    #: hil bridge map: lowest DC voltage (plus two diode drops) the map covers, V
+    hil_map_min_dc_voltage_v: float
+
+    def __post_init__(self) -> None:
+        c = Checks(self)
+        c.check("poles", isinstance(self.poles, int) and self.poles >= 2 and self.poles % 2 == 0,
+                "an even integer >= 2")
+        for name in ("stator_resistance_ohm", "stator_leakage_inductance_h", "stator_magnetizing_inductance_h",
+                     "rotor_resistance_ohm", "rotor_magnetizing_inductance_h", "dc_link_capacitance_f",
+                     "friction_smoothing_rad_s", "hil_map_min_dc_voltage_v"):
+            c.positive(name)
+        for name in ("rotor_leakage_inductance_h", "diode_forward_drop_v", "freewheel_diode_drop_v",
+                     "friction_torque_nm", "windage_coefficient_nm_s2", "inertia_kg_m2"):
+            c.non_negative(name)
+        c.in_range("coupling_coefficient", 0.0, 1.0, low_open=True)
+        c.in_range("mil_max_step_s", 1e-7, 1e-3)
+        c.check("hil_map_points_a", isinstance(self.hil_map_points_a, int) and 8 <= self.hil_map_points_a <= 200,
+                "an integer in [8, 200]")
+        c.check("hil_map_points_b", isinstance(self.hil_map_points_b, int) and 2 <= self.hil_map_points_b <= 50,
+                "an integer in [2, 50]")
+        c.check("hil_map_steps_per_period",
+                isinstance(self.hil_map_steps_per_period, int) and 36 <= self.hil_map_steps_per_period <= 2000,
+                "an integer in [36, 2000]")
+        c.done()
+
+    @property
+    def pole_pairs(self) -> float:
+        """P/2, -."""
+        return self.poles / 2.0
+
+    @property
+    def phase_inductance_h(self) -> float:
+        """Equivalent phase inductance ``L_ls + 3/2 L_ms`` (DESIGN note 6), H."""
+        return self.stator_leakage_inductance_h + 1.5 * self.stator_magnetizing_inductance_h
+
+    @property
+    def rotor_inductance_h(self) -> float:
+        """Field winding inductance ``L_r = L_lr + L_mr`` (thesis 4.2.1), H."""
+        return self.rotor_leakage_inductance_h + self.rotor_magnetizing_inductance_h
+
+    @property
+    def mutual_inductance_h(self) -> float:
+        """Peak stator-rotor mutual inductance ``L_sr = k sqrt(L_mr L_ms)`` (thesis 4.2.3), H."""
+        return self.coupling_coefficient * math.sqrt(
+            self.rotor_magnetizing_inductance_h * self.stator_magnetizing_inductance_h
+        )
+
+    def flux_linkage_wb(self, i_f: float) -> float:
+        """Peak rotor flux linkage of a phase ``psi = L_sr i_f``, Wb."""
+        return self.mutual_inductance_h * i_f
+
+    def friction_torque(self, omega_m: float) -> float:
+        """Friction and windage torque at rotor speed ``omega_m`` (rad/s), Nm."""
+        return (
+            self.friction_torque_nm * math.tanh(omega_m / self.friction_smoothing_rad_s)
+            + self.windage_coefficient_nm_s2 * omega_m * abs(omega_m)
+        )
+
+
+def field_step(i_f: float, h: float, on_fraction: float, v_supply: float, p: MachineParams) -> float:
+    """Field current after ``h`` with the switch on for ``on_fraction`` of the step.
+
+    While off, a positive current freewheels through the diode (``-V_fw``); the
+    current never goes negative (the diode blocks).  Explicit Euler (thesis 3.2).
+    """
+    u = on_fraction * v_supply
+    if i_f > 0.0:
+        u -= (1.0 - on_fraction) * p.freewheel_diode_drop_v
+    i_next = i_f + h * (u - p.rotor_resistance_ohm * i_f) / p.rotor_inductance_h
+    return i_next if i_next > 0.0 else 0.0
+
+
+class StatorStep(NamedTuple):
+    """Result of one in-cycle stator step (step means of the trapezoidal rule)."""
+
+    #: phase a current after the step, A
+    i_a: float
+    #: phase b current after the step, A
+    i_b: float
+    #: phase c current after the step, A
+    i_c: float
+    #: step mean of sum sin(theta - phi_k) i_k (T_em = P/2 psi times this), A
+    sin_current: float
+    #: step mean of the DC current out of the bridge's + terminal, A
+    i_dc: float
+    #: step mean of sum i_k^2 (copper loss = R_s times this), A^2
+    current_sq: float
+
+
+def _sines(theta: float) -> tuple[float, float, float]:
+    s0 = math.sin(theta)
+    c0 = math.cos(theta)
+    return s0, s0 * _C120 - c0 * _S120, s0 * _C120 + c0 * _S120
+
+
+def stator_step(
+    i_a: float,
+    i_b: float,
+    i_c: float,
+    theta: float,
+    omega_e: float,
+    psi: float,
+    v_dc: float,
+    h: float,
+    p: MachineParams,
+) -> StatorStep:
+    """Advance the three phase currents through the diode bridge by ``h``.
+
+    ``theta``, ``omega_e``: electrical angle at the step's start and speed;
+    ``psi``: peak rotor flux linkage, Wb; ``v_dc``: DC-link voltage, V.  The
+    bridge topology is decided at the step's start from the current signs
+    and, for a phase without current, from its floating potential; a current
+    that would cross zero stops at zero (its diode turns off).  The phase
+    equations are integrated with the trapezoidal rule, whose step means
+    (``(x_n + x_n+1) / 2``) make the discrete energy balance
+    ``sum e i = R sum i^2 + (V_dc + 2 V_d) i_dc + d/dt(L i^2 / 2)`` exact
+    while the topology holds.
+    """
+    vd = p.diode_forward_drop_v
+    v_up = v_dc + vd
+    v_lo = -vd
+    R = p.stator_resistance_ohm
+    sa, sb, sc = _sines(theta)
+    ta, tb, tc = _sines(theta + omega_e * h)
+    amp = omega_e * psi
+    ea = amp * sa
+    eb = amp * sb
+    ec = amp * sc
+    ma = 1 if i_a > 0.0 else (-1 if i_a < 0.0 else 0)
+    mb = 1 if i_b > 0.0 else (-1 if i_b < 0.0 else 0)
+    mc = 1 if i_c > 0.0 else (-1 if i_c < 0.0 else 0)
+    n_on = (ma != 0) + (mb != 0) + (mc != 0)
+    if n_on == 0:
+        # all diodes blocked: the highest and lowest phases start conducting
+        # once the largest line EMF exceeds the DC voltage plus two drops
+        e_max = max(ea, eb, ec)
+        e_min = min(ea, eb, ec)
+        if e_max - e_min > v_up - v_lo:
+            top = 0 if ea == e_max else (1 if eb == e_max else 2)
+            bottom = 2 if ec == e_min else (1 if eb == e_min else 0)
+            ma = 1 if top == 0 else (-1 if bottom == 0 else 0)
+            mb = 1 if top == 1 else (-1 if bottom == 1 else 0)
+            mc = 1 if top == 2 else (-1 if bottom == 2 else 0)
+            n_on = 2
+        else:
+            return StatorStep(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    if n_on == 2:
+        # the floating phase turns on when its potential forward biases a diode
+        va = v_up if ma > 0 else v_lo
+        vb = v_up if mb > 0 else v_lo
+        vc = v_up if mc > 0 else v_lo
+        if ma == 0:
+            pot = ea + 0.5 * (vb + vc - eb - ec)
+            ma = 1 if pot > v_up else (-1 if pot < v_lo else 0)
+        elif mb == 0:
+            pot = eb + 0.5 * (va + vc - ea - ec)
+            mb = 1 if pot > v_up else (-1 if pot < v_lo else 0)
+        else:
+            pot = ec + 0.5 * (va + vb - ea - eb)
+            mc = 1 if pot > v_up else (-1 if pot < v_lo else 0)
+        n_on = (ma != 0) + (mb != 0) + (mc != 0)
+    va = v_up if ma > 0 else v_lo
+    vb = v_up if mb > 0 else v_lo
+    vc = v_up if mc > 0 else v_lo
+    oa = ma != 0
+    ob = mb != 0
+    oc = mc != 0
+    # mean forcing over the step: EMF at both ends, terminal and neutral potentials
+    fa = amp * 0.5 * (sa + ta) - va
+    fb = amp * 0.5 * (sb + tb) - vb
+    fc = amp * 0.5 * (sc + tc) - vc
+    vn = -(fa * oa + fb * ob + fc * oc) / n_on
+    g = p.phase_inductance_h / h
+    keep = (g - 0.5 * R) / (g + 0.5 * R)
+    gain = 1.0 / (g + 0.5 * R)
+    na = keep * i_a + gain * (fa + vn) if oa else 0.0
+    nb = keep * i_b + gain * (fb + vn) if ob else 0.0
+    nc = keep * i_c + gain * (fc + vn) if oc else 0.0
+    # a current crossing zero stops there: its diode turns off
+    free_a = oa
+    free_b = ob
+    free_c = oc
+    if ma * na < 0.0:
+        na, free_a = 0.0, False
+    if mb * nb < 0.0:
+        nb, free_b = 0.0, False
+    if mc * nc < 0.0:
+        nc, free_c = 0.0, False
+    residual = na + nb + nc
+    if residual != 0.0:
+        n_free = free_a + free_b + free_c
+        if n_free:
+            d = residual / n_free
+            na = na - d if free_a else na
+            nb = nb - d if free_b else nb
+            nc = nc - d if free_c else nc
+    xa = 0.5 * (i_a + na)
+    xb = 0.5 * (i_b + nb)
+    xc = 0.5 * (i_c + nc)
+    sin_current = 0.5 * ((sa + ta) * xa + (sb + tb) * xb + (sc + tc) * xc)
+    i_dc = (xa if xa > 0.0 else 0.0) + (xb if xb > 0.0 else 0.0) + (xc if xc > 0.0 else 0.0)
+    return StatorStep(na, nb, nc, sin_current, i_dc, xa * xa + xb * xb + xc * xc)
+
+
+@dataclass(frozen=True)
+class SteadyCycle:
+    """Cycle averages of an in-cycle run at fixed speed, field and DC voltage."""
+
+    #: mean electromagnetic torque, Nm
+    torque_em_nm: float
+    #: mean friction and windage torque, Nm
+    torque_friction_nm: float
+    #: mean DC current out of the bridge, A
+    i_dc_a: float
+    #: mean copper loss, W
+    copper_loss_w: float
+    #: mean diode loss (two conducting diodes), W
+    diode_loss_w: float
+    #: mean DC output power V_dc i_dc, W
+    dc_power_w: float
+    #: rotor speed, rad/s
+    omega_m: float
+    #: electromagnetic torque at each recorded step, Nm
+    torque_trace: np.ndarray
+    #: step of the trace, s
+    trace_step_s: float
+
+    @property
+    def torque_nm(self) -> float:
+        """Mean shaft torque (electromagnetic plus friction), Nm."""
+        return self.torque_em_nm + self.torque_friction_nm
+
+
+def mil_steady_cycle(
+    p: MachineParams,
+    omega_m: float,
+    i_f: float,
+    v_dc: float,
+    h: float,
+    settle_s: float | None = None,
+    periods: int = 2,
+) -> SteadyCycle:
+    """Run the in-cycle stator at fixed speed, field current and DC voltage, then average.
+
+    Settles for ``settle_s`` (default: six stator time constants) and averages
+    over ``periods`` whole electrical periods.  A tool for tests, maps and
+    benchmarks; the device model itself steps :func:`stator_step`.
+    """
+    omega_e = p.pole_pairs * omega_m
+    psi = p.flux_linkage_wb(i_f)
+    tau = p.phase_inductance_h / p.stator_resistance_ohm
+    settle = 6.0 * tau if settle_s is None else settle_s
+    period = TWO_PI / omega_e
+    n_settle = math.ceil(settle / h)
+    n_avg = max(1, round(periods * period / h))
+    h_avg = periods * period / n_avg  # whole periods exactly
+    ia = ib = ic = 0.0
+    for n in range(n_settle):
+        theta = (omega_e * h * n) % TWO_PI
+        r = stator_step(ia, ib, ic, theta, omega_e, psi, v_dc, h, p)
+        ia, ib, ic = r.i_a, r.i_b, r.i_c
+    theta0 = omega_e * h * n_settle
+    trace = np.empty(n_avg)
+    sum_idc = sum_sq = 0.0
+    for n in range(n_avg):
+        theta = (theta0 + omega_e * h_avg * n) % TWO_PI
+        r = stator_step(ia, ib, ic, theta, omega_e, psi, v_dc, h_avg, p)
+        ia, ib, ic = r.i_a, r.i_b, r.i_c
+        trace[n] = p.pole_pairs * psi * r.sin_current
+        sum_idc += r.i_dc
+        sum_sq += r.current_sq
+    i_dc = sum_idc / n_avg
+    return SteadyCycle(
+        torque_em_nm=float(trace.mean()),
+        torque_friction_nm=p.friction_torque(omega_m),
+        i_dc_a=i_dc,
+        copper_loss_w=p.stator_resistance_ohm * sum_sq / n_avg,
+        diode_loss_w=2.0 * p.diode_forward_drop_v * i_dc,
+        dc_power_w=v_dc * i_dc,
+        omega_m=omega_m,
+        torque_trace=trace,
+        trace_step_s=h_avg,
+    )

@@ -1,0 +1,88 @@
+"""Real-time pump model: the simple model (4.36)-(4.39) plus the circuit.
+
+``T = V_p (p_r - p_l) / eta + K_f w^2``: the static torque of (4.39) with the
+geometric displacement of the configured vanes, and the cycle-mean of the
+centrifugal vane friction (4.47), which is exactly proportional to ``w^2``
+at steady speed.  Scalar ``math`` only; the state is the bypass valve
+position (a float, 0 = open, 1 = closed).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping
+from typing import ClassVar
+
+from auxhil.devices.pump.circuit import Circuit, valve_lag
+from auxhil.devices.pump.geometry import mean_friction_coefficient
+from auxhil.devices.pump.params import PumpParams
+from auxhil.plant.base import SHAFT_SPEED, DeviceModel, Fidelity, Inputs, Outputs
+from auxhil.signals import M3_S_TO_L_MIN, PA_PER_BAR
+
+LOG = logging.getLogger(__name__)
+
+#: every pump output and its unit (both fidelities publish the same set)
+PUMP_OUTPUTS: Mapping[str, str] = {
+    "pump_torque_nm": "Nm",
+    "pump_pressure_bar": "bar",
+    "pump_flow_l_min": "L/min",
+    "pump_static_torque_nm": "Nm",
+    "pump_friction_torque_nm": "Nm",
+    "pump_bypass_flow_l_min": "L/min",
+    "pump_valve_closed": "0..1",
+}
+
+
+class PumpBase(DeviceModel):
+    """What both pump fidelities share: interface, circuit, valve lag."""
+
+    name: ClassVar[str] = "pump"
+    belt_key: ClassVar[str] = "pump"
+    inputs: ClassVar[tuple[str, ...]] = ("pump_valve_duty", "steering_torque_nm")
+    outputs: ClassVar[Mapping[str, str]] = PUMP_OUTPUTS
+    torque_output: ClassVar[str] = "pump_torque_nm"
+
+    def __init__(self, params: PumpParams, fidelity: Fidelity, initial_valve_duty: float) -> None:
+        super().__init__(fidelity)
+        self.params = params
+        self.circuit = Circuit(params)
+        #: geometric displacement V_p, m^3/rad
+        self.displacement_m3_rad = self.circuit.displacement_m3_rad
+        #: cycle-mean friction torque / w^2, N m s^2
+        self.friction_k = mean_friction_coefficient(params)
+        self.inertia_kg_m2 = params.inertia_kg_m2
+        self.initial_valve_closed = min(max(float(initial_valve_duty), 0.0), 1.0)
+        self._intake_pa = params.intake_pressure_bar * PA_PER_BAR
+        self._static_factor = self.displacement_m3_rad / params.efficiency
+
+    def static_torque_nm(self, discharge_pa: float) -> float:
+        """(4.39): ``V_p (p_r - p_l) / eta``, Nm (p_l <= 0 <= p_r, so never negative)."""
+        return self._static_factor * (discharge_pa - self._intake_pa)
+
+
+class PumpHil(PumpBase):
+    """The simple model at the real-time frame; state: bypass valve position."""
+
+    def __init__(self, params: PumpParams, initial_valve_duty: float) -> None:
+        super().__init__(params, "hil", initial_valve_duty)
+
+    def initial_state(self) -> float:
+        return self.initial_valve_closed
+
+    def step(self, t: float, h: float, x: float, u: Inputs) -> tuple[float, Outputs]:
+        w = u[SHAFT_SPEED]
+        if not w > 0.0:  # standing (or NaN): no flow, no friction
+            w = 0.0
+        x_next = valve_lag(x, u["pump_valve_duty"], h, self.params.valve_time_constant_s)
+        op = self.circuit.solve(w, u["steering_torque_nm"], x_next)
+        static = self.static_torque_nm(op.pressure_pa)
+        friction = self.friction_k * w * w
+        return x_next, {
+            "pump_torque_nm": static + friction,
+            "pump_pressure_bar": op.pressure_pa / PA_PER_BAR,
+            "pump_flow_l_min": op.gear_flow_m3_s * M3_S_TO_L_MIN,
+            "pump_static_torque_nm": static,
+            "pump_friction_torque_nm": friction,
+            "pump_bypass_flow_l_min": op.bypass_flow_m3_s * M3_S_TO_L_MIN,
+            "pump_valve_closed": x_next,
+        }

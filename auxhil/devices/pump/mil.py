@@ -1,0 +1,188 @@
+"""High-resolution pump model: the in-cycle vane model of thesis 4.3.2-4.3.5.
+
+Per step the rotor turns ``w h``; the ``N`` seals (one per vane pair, named
+by their trailing vane ``theta_i = theta + i Delta_N``) carry a pressure
+each.  Everything is vectorised over the seals with numpy.
+
+Seal pressure (``pressure_model: ode``): the bulk-modulus ODE (4.55) with
+the orifice flow (4.56) through the port the seal faces.  ``beta / V`` makes
+it stiff (time constants of 0.1 us against a 20 us step, DESIGN note 9), so
+each substep is one *exact backward-Euler step* of
+
+    V dp/dt = beta (Q(p) - dV/dt),   Q(p) = G sign(p_b - p) sqrt|p_b - p|,
+
+taken in two parts: the volume change at constant mass (exact:
+``p* = p - beta ln(V_new / V_old)``), then the implicit orifice exchange
+``p = p* + (beta h / V_new) Q(p)``.  The ports' lands are at least a vane
+pitch (checked), so a seal faces at most one port and the implicit equation
+is a quadratic in ``z = sqrt|p_b - p|`` with the root::
+
+    z = 2 |d| / (g + sqrt(g^2 + 4 |d|)),  d = p_b - p*,  g = beta h G / V_new,
+    p = p_b - sign(d) z^2.
+
+It lies between ``p*`` and ``p_b`` for any step (unconditionally stable, no
+overshoot of its own), and it is exact for a trapped seal (``G = 0``).  A
+seal cannot fall below the cavitation pressure (the oil releases air).
+The port opening ``A_b`` grows linearly with the arc by which the seal
+overlaps the port, up to ``port_area_m2`` at a full pitch.
+
+``pressure_model: profile``: the prescribed profile (4.58): intake pressure
+while the seal meets the inlet, a linear ramp over the land, discharge
+pressure while it meets the outlet, and (the step (4.58) leaves implicit) a
+linear fall over the second land back to the intake pressure.
+
+Torque: (4.61)-(4.63) summed over all ``N`` vanes (both chambers),
+``T_p = sum_i b (L_cw^2(theta_i) - L_1^2) / 2 (p_i - p_{i-1})`` with ``p_i``
+the seal ahead of vane ``i``; this equals ``-sum_s p_s dV_s/dtheta``, so
+its cycle mean is the hydraulic work per radian.  The shaft torque is
+``T_p / eta`` plus the vane friction (4.47).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from auxhil.devices.pump.circuit import valve_lag
+from auxhil.devices.pump.geometry import (
+    friction_torque_per_w2,
+    seal_volume_m3,
+    vane_area_moment_m3,
+)
+from auxhil.devices.pump.hil import PumpBase
+from auxhil.devices.pump.params import PumpParams
+from auxhil.plant.base import SHAFT_SPEED, Inputs, Outputs
+from auxhil.signals import M3_S_TO_L_MIN, PA_PER_BAR
+
+LOG = logging.getLogger(__name__)
+
+TWO_PI = 2.0 * math.pi
+
+
+@dataclass(frozen=True)
+class PumpMilState:
+    #: rotor angle theta of vane 0, rad in [0, 2 pi)
+    angle_rad: float
+    #: pressure of each seal (index i: ahead of vane i), Pa gauge; never mutated
+    seal_pressure_pa: np.ndarray
+    #: bypass valve position, 0 = open, 1 = closed
+    valve_closed: float
+
+
+class PumpMil(PumpBase):
+    """The in-cycle vane model; substeps internally so the rotor turns at most
+    ``mil_max_angle_step_deg`` per substep."""
+
+    def __init__(self, params: PumpParams, initial_valve_duty: float) -> None:
+        super().__init__(params, "mil", initial_valve_duty)
+        p = params
+        n = p.vanes
+        self.pitch = p.pitch_rad
+        #: angle of each trailing vane relative to vane 0, rad
+        self.offsets = np.arange(n) * self.pitch
+        self.max_angle_rad = math.radians(p.mil_max_angle_step_deg)
+        self.beta = p.oil_bulk_modulus_pa
+        self.intake_pa = p.intake_pressure_bar * PA_PER_BAR
+        self.cavitation_pa = p.cavitation_pressure_bar * PA_PER_BAR
+        #: full-port conductance C_d A_b sqrt(2 / rho), m^3/s/sqrt(Pa)
+        self.port_g = p.discharge_coefficient * p.port_area_m2 * math.sqrt(2.0 / p.oil_density_kg_m3)
+        phi = np.radians([p.inlet_open_deg, p.inlet_close_deg, p.outlet_open_deg, p.outlet_close_deg])
+        self.phi = phi
+        # profile (4.58) knots in a' = (theta_i - (phi_1 - Delta)) mod pi
+        start = phi[0] - self.pitch
+        self.profile_x = np.array([0.0, phi[1] - start, phi[2] - self.pitch - start, phi[3] - start, math.pi])
+        self.profile_start = start
+        self._ode = p.pressure_model == "ode"
+
+    # -- geometry at the seals -------------------------------------------
+
+    def port_conductances(self, trailing: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Inlet and outlet conductances of each seal, m^3/s/sqrt(Pa)."""
+        a = np.mod(trailing, math.pi)
+        b = a + self.pitch
+        p1, p2, p3, p4 = self.phi
+        pi = math.pi
+        ov_in = _overlap(a, b, p1, p2) + _overlap(a, b, p1 + pi, p2 + pi)
+        ov_out = _overlap(a, b, p3, p4) + _overlap(a, b, p3 + pi, p4 + pi)
+        scale = self.port_g / self.pitch
+        return (
+            np.minimum(ov_in, self.pitch) * scale,
+            np.minimum(ov_out, self.pitch) * scale,
+        )
+
+    def profile_pressure(self, trailing: np.ndarray, discharge_pa: float) -> np.ndarray:
+        """Seal pressures of the prescribed profile (4.58), Pa."""
+        a = np.mod(trailing - self.profile_start, math.pi)
+        pl = self.intake_pa
+        return np.interp(a, self.profile_x, [pl, pl, discharge_pa, discharge_pa, pl])
+
+    def seal_step(
+        self, trailing_old: np.ndarray, trailing_new: np.ndarray, p: np.ndarray, h: float, discharge_pa: float
+    ) -> np.ndarray:
+        """Seal pressures after a substep of ``h`` (exact backward Euler, see module doc), Pa."""
+        v_old = seal_volume_m3(self.params, trailing_old)
+        v_new = seal_volume_m3(self.params, trailing_new)
+        p_star = p - self.beta * np.log(v_new / v_old)
+        g_in, g_out = self.port_conductances(trailing_new)
+        p_b = np.where(g_in > 0.0, self.intake_pa, discharge_pa)
+        g = (self.beta * h / v_new) * (g_in + g_out)
+        d = p_b - p_star
+        ad = np.abs(d)
+        z = 2.0 * ad / (g + np.sqrt(g * g + 4.0 * ad) + 1e-300)
+        out = p_b - np.sign(d) * z * z
+        return np.maximum(out, self.cavitation_pa)
+
+    def pressure_torque_nm(self, trailing: np.ndarray, p: np.ndarray) -> float:
+        """(4.61)-(4.63) over all vanes, before the efficiency, Nm."""
+        return float(np.dot(vane_area_moment_m3(self.params, trailing), p - np.roll(p, 1)))
+
+    # -- DeviceModel -------------------------------------------------------
+
+    def initial_state(self) -> PumpMilState:
+        n = self.params.vanes
+        return PumpMilState(0.0, np.full(n, self.intake_pa), self.initial_valve_closed)
+
+    def step(self, t: float, h: float, x: PumpMilState, u: Inputs) -> tuple[PumpMilState, Outputs]:
+        w = u[SHAFT_SPEED]
+        if not w > 0.0:  # standing (or NaN); the belt never turns the pump backwards
+            w = 0.0
+        valve = valve_lag(x.valve_closed, u["pump_valve_duty"], h, self.params.valve_time_constant_s)
+        op = self.circuit.solve(w, u["steering_torque_nm"], valve)
+        p_r = op.pressure_pa
+        n_sub = max(1, math.ceil(w * h / self.max_angle_rad - 1e-9))
+        hs = h / n_sub
+        dtheta = w * hs
+        theta = x.angle_rad
+        trailing = theta + self.offsets
+        p = x.seal_pressure_pa
+        for _ in range(n_sub):
+            theta_new = theta + dtheta
+            trailing_new = theta_new + self.offsets
+            if self._ode:
+                p = self.seal_step(trailing, trailing_new, p, hs, p_r)
+            theta, trailing = theta_new, trailing_new
+        if not self._ode:
+            p = self.profile_pressure(trailing, p_r)
+        theta = math.fmod(theta, TWO_PI)
+        trailing = theta + self.offsets
+        pressure_torque = self.pressure_torque_nm(trailing, p)
+        friction = float(np.sum(friction_torque_per_w2(self.params, trailing))) * w * w
+        torque = pressure_torque / self.params.efficiency + friction
+        x_next = PumpMilState(theta, p, valve)
+        return x_next, {
+            "pump_torque_nm": torque,
+            "pump_pressure_bar": p_r / PA_PER_BAR,
+            "pump_flow_l_min": op.gear_flow_m3_s * M3_S_TO_L_MIN,
+            "pump_static_torque_nm": self.static_torque_nm(p_r),
+            "pump_friction_torque_nm": friction,
+            "pump_bypass_flow_l_min": op.bypass_flow_m3_s * M3_S_TO_L_MIN,
+            "pump_valve_closed": valve,
+        }
+
+
+def _overlap(a: np.ndarray, b: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """Length of the intersection of the arcs ``[a, b]`` and ``[lo, hi]``, rad."""
+    return np.maximum(np.minimum(b, hi) - np.maximum(a, lo), 0.0)

@@ -1,0 +1,250 @@
+"""Typed, frozen parameter objects built from plain YAML data.
+
+Every parameter section is a frozen dataclass whose fields carry their unit
+in the name (``inertia_kg_m2``) and a ``#:`` comment saying what they are.
+Range checks live in ``__post_init__`` through :class:`Checks`, so a
+dataclass built by hand is checked exactly like one loaded from a file.
+
+:func:`build` turns a mapping into such a dataclass and collects *every*
+problem (unknown key, missing key, wrong type, out-of-range value) with its
+dotted key path, so that a :class:`~auxhil.errors.ConfigError` can list them
+all at once.  There are no defaults: a parameter file names every value.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+import types
+import typing
+from collections.abc import Mapping
+from typing import Any, Literal, TypeVar, Union, get_args, get_origin, get_type_hints
+
+T = TypeVar("T")
+
+
+class ParameterError(ValueError):
+    """Raised by ``__post_init__`` checks; carries ``(field, message)`` pairs."""
+
+    def __init__(self, problems: list[tuple[str, str]]) -> None:
+        self.problems = problems
+        super().__init__("; ".join(f"{k}: {m}" for k, m in problems))
+
+
+class Checks:
+    """Collects range problems of one dataclass instance, then raises them together.
+
+    Use inside ``__post_init__``::
+
+        c = Checks(self)
+        c.positive("inertia_kg_m2")
+        c.in_range("efficiency", 0.0, 1.0, low_open=True)
+        c.done()
+    """
+
+    def __init__(self, obj: object) -> None:
+        self._obj = obj
+        self.problems: list[tuple[str, str]] = []
+
+    def _get(self, name: str) -> Any:
+        return getattr(self._obj, name)
+
+    def check(self, name: str, ok: bool, expected: str) -> None:
+        """Record ``expected ..., but got <value>`` for ``name`` unless ``ok``."""
+        if not ok:
+            self.problems.append((name, f"expected {expected}, but got {self._get(name)!r}"))
+
+    def finite(self, name: str) -> None:
+        value = self._get(name)
+        self.check(name, isinstance(value, (int, float)) and math.isfinite(value), "a finite number")
+
+    def positive(self, name: str) -> None:
+        value = self._get(name)
+        self.check(name, _is_num(value) and math.isfinite(value) and value > 0, "a number > 0")
+
+    def non_negative(self, name: str) -> None:
+        value = self._get(name)
+        self.check(name, _is_num(value) and math.isfinite(value) and value >= 0, "a number >= 0")
+
+    def in_range(
+        self,
+        name: str,
+        low: float,
+        high: float,
+        *,
+        low_open: bool = False,
+        high_open: bool = False,
+    ) -> None:
+        value = self._get(name)
+        ok = _is_num(value) and math.isfinite(value)
+        if ok:
+            ok = (value > low if low_open else value >= low) and (
+                value < high if high_open else value <= high
+            )
+        lo = "(" if low_open else "["
+        hi = ")" if high_open else "]"
+        self.check(name, ok, f"a number in {lo}{low}, {high}{hi}")
+
+    def at_least(self, name: str, low: float) -> None:
+        value = self._get(name)
+        self.check(name, _is_num(value) and value >= low, f"a number >= {low}")
+
+    def increasing(self, name: str, strict: bool = True) -> None:
+        """A sequence of numbers that rises (strictly, unless ``strict`` is False)."""
+        seq = self._get(name)
+        pairs = itertools.pairwise(seq)
+        ok = all((b > a) if strict else (b >= a) for a, b in pairs)
+        self.check(name, ok, "strictly increasing values" if strict else "non-decreasing values")
+
+    def done(self) -> None:
+        if self.problems:
+            raise ParameterError(self.problems)
+
+
+def _is_num(value: object) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _type_name(tp: Any) -> str:
+    origin = get_origin(tp)
+    if tp is float:
+        return "a number"
+    if tp is int:
+        return "an integer"
+    if tp is bool:
+        return "true or false"
+    if tp is str:
+        return "a string"
+    if origin is Literal:
+        return "one of " + ", ".join(repr(a) for a in get_args(tp))
+    if origin is tuple:
+        args = get_args(tp)
+        if len(args) == 2 and args[1] is Ellipsis:
+            return f"a list of {_plural(args[0])}"
+        return f"a list of {len(args)} items"
+    if origin in (dict, Mapping, typing.Mapping):
+        return "a mapping"
+    if origin in (Union, types.UnionType):
+        return " or ".join("null" if a is type(None) else _type_name(a) for a in get_args(tp))
+    if dataclasses.is_dataclass(tp):
+        return "a mapping"
+    return str(tp)
+
+
+def _plural(tp: Any) -> str:
+    name = _type_name(tp)
+    for article in ("a ", "an "):
+        if name.startswith(article):
+            return name[len(article) :] + "s"
+    return name
+
+
+def _convert(tp: Any, value: Any, path: str, errors: list[str]) -> Any:
+    """Convert ``value`` to the annotated type ``tp``; append problems to ``errors``."""
+    origin = get_origin(tp)
+    bad = f"{path}: expected {_type_name(tp)}, but got {value!r}"
+    if tp is Any:
+        return value
+    if tp is float:
+        if _is_num(value):
+            return float(value)
+        errors.append(bad)
+        return None
+    if tp is int:
+        if isinstance(value, int) and not isinstance(value, bool):
+            return value
+        errors.append(bad)
+        return None
+    if tp is bool:
+        if isinstance(value, bool):
+            return value
+        errors.append(bad)
+        return None
+    if tp is str:
+        if isinstance(value, str):
+            return value
+        errors.append(bad)
+        return None
+    if origin is Literal:
+        if value in get_args(tp) and type(value) in {type(a) for a in get_args(tp)}:
+            return value
+        errors.append(bad)
+        return None
+    if origin in (Union, types.UnionType):
+        args = get_args(tp)
+        if value is None:
+            if type(None) in args:
+                return None
+            errors.append(bad)
+            return None
+        for arg in args:
+            if arg is type(None):
+                continue
+            trial: list[str] = []
+            converted = _convert(arg, value, path, trial)
+            if not trial:
+                return converted
+        errors.append(bad)
+        return None
+    if origin is tuple:
+        args = get_args(tp)
+        if not isinstance(value, (list, tuple)):
+            errors.append(bad)
+            return None
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_convert(args[0], v, f"{path}[{i}]", errors) for i, v in enumerate(value))
+        if len(value) != len(args):
+            errors.append(bad)
+            return None
+        return tuple(_convert(a, v, f"{path}[{i}]", errors) for i, (a, v) in enumerate(zip(args, value)))
+    if origin in (dict, Mapping, typing.Mapping):
+        key_tp, val_tp = get_args(tp)
+        if not isinstance(value, Mapping):
+            errors.append(bad)
+            return None
+        out = {}
+        for k, v in value.items():
+            kk = _convert(key_tp, k, f"{path}.{k}", errors)
+            out[kk] = _convert(val_tp, v, f"{path}.{k}", errors)
+        return types.MappingProxyType(out)
+    if dataclasses.is_dataclass(tp) and isinstance(tp, type):
+        return build_into(tp, value, path, errors)
+    raise TypeError(f"{path}: unsupported parameter type {tp!r}")
+
+
+def build_into(cls: type[T], data: Any, path: str, errors: list[str]) -> T | None:
+    """Build dataclass ``cls`` from ``data``, appending every problem to ``errors``.
+
+    Returns ``None`` when anything was wrong (the problems say what).
+    """
+    where = path or "<top level>"
+    if not isinstance(data, Mapping):
+        errors.append(f"{where}: expected a mapping, but got {data!r}")
+        return None
+    hints = get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}  # type: ignore[arg-type]
+    before = len(errors)
+    prefix = f"{path}." if path else ""
+    for key in data:
+        if key not in fields:
+            known = ", ".join(sorted(fields))
+            errors.append(f"{prefix}{key}: expected one of the keys {known}, but got an unknown key")
+    kwargs: dict[str, Any] = {}
+    for name in fields:
+        if name not in data:
+            errors.append(f"{prefix}{name}: expected {_type_name(hints[name])}, but the key is missing")
+            continue
+        kwargs[name] = _convert(hints[name], data[name], f"{prefix}{name}", errors)
+    if len(errors) > before:
+        return None
+    try:
+        return cls(**kwargs)
+    except ParameterError as err:
+        errors.extend(f"{prefix}{name}: {message}" for name, message in err.problems)
+        return None
+
+
+def field_names(cls: type) -> tuple[str, ...]:
+    """The init field names of a parameter dataclass, in declaration order."""
+    return tuple(f.name for f in dataclasses.fields(cls) if f.init)

@@ -1,0 +1,156 @@
+"""The device-model seam: one abstract base, concrete devices beside it.
+
+A device model is pure and explicit in time, state and inputs, in the manner
+of python-control's ``updfcn(t, x, u, params)``::
+
+    x_next, y = model.step(t, h, x, u)
+
+* ``t`` is the time at the start of the step (``tick * h``, never summed),
+* ``h`` the step length,
+* ``x`` the state the model returned last time (or :meth:`initial_state`),
+  never mutated by the model,
+* ``u`` a mapping of canonical plant inputs (``signals.INPUTS``) plus the
+  shaft quantities the belt provides (:data:`SHAFT_SPEED`, :data:`SHAFT_ACCEL`,
+  both at the device shaft, SI),
+* ``y`` a mapping of the device's outputs (its :attr:`DeviceModel.outputs`).
+
+Models never touch the bus, the clock or files.  The default integrator is
+explicit Euler (thesis 3.2); a model whose dynamics need a finer step than the
+frame says so with :attr:`DeviceModel.max_step_s` and the plant substeps it;
+a model that may run slower than the frame says so with
+:attr:`DeviceModel.rate_divider` and the plant steps it every k frames
+(thesis 5.2.2).  :class:`MultiRate` does that counting and is also what a
+composite model uses for its own slow parts.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any, ClassVar, Literal
+
+import numpy as np
+
+Fidelity = Literal["hil", "mil"]
+FIDELITIES: tuple[Fidelity, ...] = ("hil", "mil")
+
+#: key in ``u``: the device shaft's angular speed, rad/s
+SHAFT_SPEED = "shaft_speed_rad_s"
+#: key in ``u``: the device shaft's angular acceleration, rad/s^2
+SHAFT_ACCEL = "shaft_accel_rad_s2"
+
+Inputs = Mapping[str, float]
+Outputs = Mapping[str, float]
+State = Any
+
+
+class DeviceModel(ABC):
+    """One belt-driven device (or a device's electrical system).
+
+    Subclasses set the class attributes and implement :meth:`initial_state`
+    and :meth:`step`.  Construction takes frozen, already-checked parameters.
+    """
+
+    #: section name in the parameter file and name in fault reports
+    name: ClassVar[str]
+    #: belt key of this device's speed ratio (``belt.<key>_speed_ratio``)
+    belt_key: ClassVar[str]
+    #: canonical plant inputs the model reads from ``u``
+    inputs: ClassVar[tuple[str, ...]]
+    #: output name -> unit; canonical names from ``signals.OUTPUTS`` or extras
+    outputs: ClassVar[Mapping[str, str]]
+    #: which output is the torque at the device shaft, Nm
+    torque_output: ClassVar[str]
+
+    def __init__(self, fidelity: Fidelity) -> None:
+        if fidelity not in FIDELITIES:
+            raise ValueError(f"expected fidelity 'hil' or 'mil', but got {fidelity!r}")
+        self.fidelity: Fidelity = fidelity
+
+    #: largest step the model tolerates, s; the plant substeps to stay under it
+    max_step_s: float = math.inf
+    #: step the model every this many plant steps (1 = every step)
+    rate_divider: int = 1
+    #: moment of inertia of the device rotor and pulley, kg m^2 (belt inertia term)
+    inertia_kg_m2: float = 0.0
+
+    @abstractmethod
+    def initial_state(self) -> State:
+        """The state at ``t = 0``; also what a faulted model is reset to."""
+
+    @abstractmethod
+    def step(self, t: float, h: float, x: State, u: Inputs) -> tuple[State, Outputs]:
+        """Advance one step of length ``h`` from time ``t``; return ``(x_next, y)``."""
+
+    def idle_outputs(self) -> Outputs:
+        """Outputs published while the model is faulted or before its first step."""
+        return {name: 0.0 for name in self.outputs}
+
+
+def euler(
+    f: Callable[[float, np.ndarray, Inputs], np.ndarray],
+    t: float,
+    h: float,
+    x: np.ndarray,
+    u: Inputs,
+) -> np.ndarray:
+    """One explicit Euler step ``x + h f(t, x, u)`` (thesis (3.3))."""
+    return x + h * f(t, x, u)
+
+
+@dataclass(frozen=True)
+class MultiRate:
+    """Which ticks a model with a slower rate runs on, and with what step.
+
+    A model with ``divider = k`` runs on ticks ``0, k, 2k, ...`` with step
+    ``k * h``; between those it holds its last outputs.  ``substeps = n``
+    splits each of its steps into ``n`` equal steps.
+    """
+
+    #: run every this many ticks
+    divider: int = 1
+    #: equal substeps per run
+    substeps: int = 1
+
+    def __post_init__(self) -> None:
+        if self.divider < 1:
+            raise ValueError(f"expected divider >= 1, but got {self.divider!r}")
+        if self.substeps < 1:
+            raise ValueError(f"expected substeps >= 1, but got {self.substeps!r}")
+
+    def due(self, tick: int) -> bool:
+        return tick % self.divider == 0
+
+    def step_of(self, h: float) -> float:
+        """Length of one substep for a base step ``h``."""
+        return h * self.divider / self.substeps
+
+    def substep_times(self, tick: int, h: float) -> list[float]:
+        """Start times of the substeps run at ``tick`` (exact, ``index * step``)."""
+        hs = h * self.divider / self.substeps
+        return [tick * h + i * hs for i in range(self.substeps)]
+
+    @classmethod
+    def for_model(cls, model: DeviceModel, h: float) -> MultiRate:
+        """The schedule a model asks for at base step ``h``."""
+        divider = max(1, int(model.rate_divider))
+        step = h * divider
+        substeps = 1 if not math.isfinite(model.max_step_s) else max(1, math.ceil(step / model.max_step_s - 1e-9))
+        return cls(divider=divider, substeps=substeps)
+
+
+def is_finite_state(x: State) -> bool:
+    """True when every number in ``x`` (float, tuple, array, dataclass) is finite."""
+    if isinstance(x, float):
+        return math.isfinite(x)
+    if isinstance(x, np.ndarray):
+        return bool(np.isfinite(x).all())
+    if isinstance(x, (tuple, list)):
+        return all(is_finite_state(v) for v in x)
+    if hasattr(x, "__dataclass_fields__"):
+        return all(is_finite_state(getattr(x, k)) for k in x.__dataclass_fields__)
+    if isinstance(x, (int, bool)) or x is None:
+        return True
+    return bool(np.isfinite(np.asarray(x, dtype=float)).all())

@@ -1,0 +1,122 @@
+"""The belt: crank speed to device speeds, device torques back to the crank.
+
+Thesis 4.1 (Figure 4.1) and Chapter 8 (Figure 8.1), with DESIGN note 1: the
+thesis's ``p_ratio`` is a speed ratio ``w_dev / w_eng``; the torque a device
+reflects to the crank is ``speed_ratio * T_dev`` (power balance, stiff belt).
+
+Two modes:
+
+* ``speed``: the crank follows ``engine_speed_rpm``.  The rotor inertias need
+  the crank acceleration, which is taken from a first-order filtered
+  derivative of the speed input (time constant ``speed_filter_s``).
+* ``torque``: ``engine_torque_nm`` drives the crank, whose speed is a state:
+  ``(J_eng + sum r_i^2 J_i) dw/dt = T_eng - sum r_i T_i`` (Figure 8.1).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+from auxhil.params import Checks
+from auxhil.signals import RPM_TO_RAD_S
+
+
+@dataclass(frozen=True)
+class BeltParams:
+    #: compressor speed / crank speed, - (thesis 5.2.1: pulley 1.5 x crank)
+    compressor_speed_ratio: float
+    #: alternator speed / crank speed, - (thesis 5.2.2: 3)
+    alternator_speed_ratio: float
+    #: steering pump speed / crank speed, - (thesis Chapter 5: 2)
+    pump_speed_ratio: float
+    #: ``speed``: driven by engine_speed_rpm; ``torque``: by engine_torque_nm (thesis 8.1)
+    mode: Literal["speed", "torque"]
+    #: add the device rotors' inertial torque J dw/dt to their shaft torque
+    inertia_enabled: bool
+    #: crankshaft, flywheel and engine inertia seen by the belt, kg m^2 (torque mode)
+    engine_inertia_kg_m2: float
+    #: time constant of the filtered speed derivative, s (speed mode)
+    speed_filter_s: float
+    #: crank speed at t = 0 in torque mode, rpm
+    initial_speed_rpm: float
+
+    def __post_init__(self) -> None:
+        c = Checks(self)
+        for name in ("compressor_speed_ratio", "alternator_speed_ratio", "pump_speed_ratio"):
+            c.in_range(name, 0.0, 10.0, low_open=True)
+        c.positive("engine_inertia_kg_m2")
+        c.positive("speed_filter_s")
+        c.in_range("initial_speed_rpm", 0.0, 8000.0)
+        c.done()
+
+    def ratio(self, belt_key: str) -> float:
+        """Speed ratio of the device whose belt key is ``belt_key``."""
+        value: float = getattr(self, f"{belt_key}_speed_ratio")
+        return value
+
+
+@dataclass(frozen=True)
+class BeltState:
+    #: crank speed, rad/s (torque mode: the integrated state; speed mode: the filter state)
+    crank_speed_rad_s: float
+    #: crank acceleration from the last step, rad/s^2
+    crank_accel_rad_s2: float
+
+
+class Belt:
+    """Stiff belt.  Pure: ``crank(...)`` and ``advance(...)`` return new states."""
+
+    def __init__(self, params: BeltParams, ratios: tuple[float, ...], inertias: tuple[float, ...]) -> None:
+        self.params = params
+        self.ratios = ratios
+        self.inertias = inertias if params.inertia_enabled else tuple(0.0 for _ in inertias)
+        #: total inertia reflected to the crank, kg m^2 (torque mode)
+        self.reflected_inertia_kg_m2 = params.engine_inertia_kg_m2 + sum(
+            r * r * j for r, j in zip(ratios, self.inertias)
+        )
+
+    def initial_state(self, engine_speed_rpm: float) -> BeltState:
+        if self.params.mode == "torque":
+            return BeltState(self.params.initial_speed_rpm * RPM_TO_RAD_S, 0.0)
+        return BeltState(engine_speed_rpm * RPM_TO_RAD_S, 0.0)
+
+    def crank(self, x: BeltState, h: float, engine_speed_rpm: float) -> tuple[float, float]:
+        """Crank speed (rad/s) and acceleration (rad/s^2) the devices see this step.
+
+        In speed mode the acceleration is the rate of change of the filtered
+        speed over this step, so that on a steady ramp it equals the slope.
+        """
+        if self.params.mode == "torque":
+            return x.crank_speed_rad_s, x.crank_accel_rad_s2
+        w_in = engine_speed_rpm * RPM_TO_RAD_S
+        return w_in, self._alpha(h) * (w_in - x.crank_speed_rad_s) / h
+
+    def _alpha(self, h: float) -> float:
+        # exact discretisation of the first-order filter: stable for any h
+        return 1.0 - math.exp(-h / self.params.speed_filter_s)
+
+    def advance(
+        self,
+        x: BeltState,
+        h: float,
+        engine_speed_rpm: float,
+        engine_torque_nm: float,
+        device_torques: tuple[float, ...],
+    ) -> BeltState:
+        """The belt state after a step of ``h`` with the devices' own torques."""
+        if self.params.mode == "torque":
+            load = sum(r * t for r, t in zip(self.ratios, device_torques))
+            accel = (engine_torque_nm - load) / self.reflected_inertia_kg_m2
+            w = x.crank_speed_rad_s + h * accel
+            if w < 0.0:  # an engine does not run backwards through the belt
+                w, accel = 0.0, 0.0
+            return BeltState(w, accel)
+        w_in = engine_speed_rpm * RPM_TO_RAD_S
+        w_f = x.crank_speed_rad_s + self._alpha(h) * (w_in - x.crank_speed_rad_s)
+        return BeltState(w_f, (w_f - x.crank_speed_rad_s) / h)
+
+    def inertial_torque(self, index: int, crank_accel: float) -> float:
+        """Inertial torque of device ``index`` at its own shaft, Nm."""
+        return self.inertias[index] * self.ratios[index] * crank_accel

@@ -1,0 +1,191 @@
+"""The plant: belt plus every device, stepped once per tick.
+
+One direction only: named inputs in, one step, named outputs out.  The plant
+owns the states; the models stay pure.  It also guards the interface:
+
+* inputs are clamped to their physical range (``signals.INPUTS``) and a
+  non-finite input falls back to its configured default; both are counted;
+* a device whose state or outputs turn non-finite is reset to its initial
+  state, counted and flagged, and publishes its idle outputs for that step:
+  the other devices keep running and no NaN or infinity leaves the plant.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+from auxhil.config import Config
+from auxhil.plant.base import SHAFT_ACCEL, SHAFT_SPEED, DeviceModel, Fidelity, MultiRate, is_finite_state
+from auxhil.plant.belt import Belt, BeltState
+from auxhil.signals import INPUTS, OUTPUTS, RAD_S_TO_RPM
+
+LOG = logging.getLogger(__name__)
+
+
+@dataclass
+class PlantCounters:
+    """What the guards did, for diagnostics and ``SIM_Status``."""
+
+    #: input name -> times it was clamped to its physical range
+    clamped: dict[str, int] = field(default_factory=dict)
+    #: input name -> times it was non-finite and replaced by its default
+    non_finite_inputs: dict[str, int] = field(default_factory=dict)
+    #: device name -> times it was reset after a non-finite state or output
+    device_faults: dict[str, int] = field(default_factory=dict)
+    #: device names faulted in the most recent step
+    faulted_now: set[str] = field(default_factory=set)
+
+
+class Plant:
+    """Belt and devices at a fixed base step ``h`` (time is ``tick * h``)."""
+
+    def __init__(self, config: Config, devices: list[DeviceModel], h: float, fidelity: Fidelity) -> None:
+        if not (h > 0 and math.isfinite(h)):
+            raise ValueError(f"expected a step > 0, but got {h!r}")
+        self.config = config
+        self.devices = devices
+        self.h = h
+        self.fidelity: Fidelity = fidelity
+        self.belt = Belt(
+            config.belt,
+            tuple(config.belt.ratio(d.belt_key) for d in devices),
+            tuple(d.inertia_kg_m2 for d in devices),
+        )
+        self.schedules = [MultiRate.for_model(d, h) for d in devices]
+        self.defaults = config.inputs.as_dict()
+        self.counters = PlantCounters()
+        names = ["time_s", "engine_speed_rpm", "crank_load_torque_nm"]
+        extras: dict[str, str] = {}
+        for d in devices:
+            for name, unit in d.outputs.items():
+                if name not in OUTPUTS:
+                    extras[name] = unit
+                names.append(name)
+        self.extra_units = extras
+        #: output names in DESIGN.md order, device extras after them
+        self.output_names: tuple[str, ...] = tuple(
+            [n for n in OUTPUTS if n in names] + [n for n in names if n not in OUTPUTS and n in extras]
+        )
+        self.reset()
+
+    # -- state -------------------------------------------------------------
+
+    def reset(self) -> None:
+        """Back to ``t = 0``: initial states, tick 0 (counters are kept)."""
+        self.tick = 0
+        self.states = [d.initial_state() for d in self.devices]
+        self.held = [dict(d.idle_outputs()) for d in self.devices]
+        self.belt_state: BeltState = self.belt.initial_state(self.defaults["engine_speed_rpm"])
+        self._belt_started = False
+
+    @property
+    def time_s(self) -> float:
+        return self.tick * self.h
+
+    def unit_of(self, name: str) -> str:
+        if name in OUTPUTS:
+            return OUTPUTS[name].unit
+        return self.extra_units[name]
+
+    # -- inputs ------------------------------------------------------------
+
+    def complete_inputs(self, given: Mapping[str, float]) -> dict[str, float]:
+        """Defaults overlaid with ``given``, each clamped and finite (counted)."""
+        u = dict(self.defaults)
+        counters = self.counters
+        for name, value in given.items():
+            sig = INPUTS.get(name)
+            if sig is None:
+                raise KeyError(f"expected a plant input name, but got {name!r}")
+            v = float(value)
+            if math.isnan(v) or (math.isinf(v) and not (v > 0 and math.isinf(sig.maximum))):
+                counters.non_finite_inputs[name] = counters.non_finite_inputs.get(name, 0) + 1
+                continue
+            c = sig.clamp(v)
+            if c != v:
+                counters.clamped[name] = counters.clamped.get(name, 0) + 1
+            u[name] = c
+        return u
+
+    # -- stepping ----------------------------------------------------------
+
+    def step(self, given: Mapping[str, float]) -> dict[str, float]:
+        """One base step from ``t = tick * h`` with inputs ``given`` (partial is fine).
+
+        Returns the outputs for this step, stamped ``time_s = t``.
+        """
+        u = self.complete_inputs(given)
+        h = self.h
+        tick = self.tick
+        t = tick * h
+        if not self._belt_started:
+            self.belt_state = self.belt.initial_state(u["engine_speed_rpm"])
+            self._belt_started = True
+        w_crank, a_crank = self.belt.crank(self.belt_state, h, u["engine_speed_rpm"])
+        out: dict[str, float] = {"time_s": t, "engine_speed_rpm": w_crank * RAD_S_TO_RPM}
+        own_torques: list[float] = []
+        crank_load = 0.0
+        self.counters.faulted_now.clear()
+        for i, device in enumerate(self.devices):
+            sched = self.schedules[i]
+            ratio = self.belt.ratios[i]
+            if sched.due(tick):
+                ud = dict(u)
+                ud[SHAFT_SPEED] = ratio * w_crank
+                ud[SHAFT_ACCEL] = ratio * a_crank
+                x = self.states[i]
+                hs = sched.step_of(h)
+                y: Mapping[str, float] = self.held[i]
+                for ts in sched.substep_times(tick, h):
+                    x, y = device.step(ts, hs, x, ud)
+                if _finite_outputs(y) and is_finite_state(x):
+                    self.states[i] = x
+                    self.held[i] = dict(y)
+                else:
+                    self._fault(i)
+            y = self.held[i]
+            own = y[device.torque_output]
+            own_torques.append(own)
+            inertial = self.belt.inertial_torque(i, a_crank)
+            out.update(y)
+            out[device.torque_output] = own + inertial
+            crank_load += ratio * (own + inertial)
+        out["crank_load_torque_nm"] = crank_load
+        self.belt_state = self.belt.advance(
+            self.belt_state, h, u["engine_speed_rpm"], u["engine_torque_nm"], tuple(own_torques)
+        )
+        self.tick = tick + 1
+        return out
+
+    def _fault(self, i: int) -> None:
+        device = self.devices[i]
+        counters = self.counters
+        n = counters.device_faults.get(device.name, 0) + 1
+        counters.device_faults[device.name] = n
+        counters.faulted_now.add(device.name)
+        if n == 1 or n % 1000 == 0:
+            LOG.warning("%s: non-finite state or output at t=%.4f s, reset (%d so far)", device.name, self.time_s, n)
+        self.states[i] = device.initial_state()
+        self.held[i] = dict(device.idle_outputs())
+
+
+def _finite_outputs(y: Mapping[str, float]) -> bool:
+    isfinite = math.isfinite
+    return all(isfinite(v) for v in y.values())
+
+
+def default_step(config: Config, fidelity: Fidelity) -> float:
+    """The base step of a fidelity: the real-time frame for hil, ``runtime.mil_step_s`` for mil."""
+    return config.runtime.frame_s if fidelity == "hil" else config.runtime.mil_step_s
+
+
+def build_plant(config: Config, fidelity: Fidelity = "hil", step_s: float | None = None) -> Plant:
+    """Every registered device at ``fidelity``, on the belt, at ``step_s``."""
+    from auxhil.devices import registry
+
+    devices = [spec.build(config, fidelity) for spec in registry()]
+    h = default_step(config, fidelity) if step_s is None else step_s
+    return Plant(config, devices, h, fidelity)

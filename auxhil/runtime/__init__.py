@@ -1,0 +1,1 @@
+"""The real-time side: clock, fixed-frame loop, bus I/O, sd_notify, the daemon."""

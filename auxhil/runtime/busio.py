@@ -1,0 +1,310 @@
+"""python-can buses for the daemon: open from configuration, drain, send, survive failures.
+
+One :class:`BusPort` per physical interface.  The codec's roles (``main``
+and, when the LIN frames travel separately, ``lin``) map onto ports; when
+``bus.lin_interface`` is null both roles share the main port.
+
+Receive filters
+    The port opens its bus with the codec's receive filters
+    (``codec.receive_filters(role)``).  Where the interface filters natively
+    (SocketCAN in the kernel, hardware interfaces in the adapter) the rest of
+    the traffic never reaches Python.  Where python-can would filter in
+    software (``virtual``, ``udp_multicast``) the filters are removed again:
+    python-can's software filter makes ``recv(timeout=0)`` report an empty
+    queue after the first unmatched frame, which would starve the drain under
+    a flood.  The codec then drops and counts the unknown ids itself.
+
+Receive
+    :meth:`BusPort.drain` reads at most ``bus.drain_max_frames`` frames per
+    frame with ``recv(timeout=0)``; whatever is left waits for the next frame.
+
+Send failures (documented behaviour)
+    A failed ``send`` (full transmit queue, interface down) is retried at
+    once up to ``bus.send_retries`` times; if it still fails the message is
+    **dropped** and counted (``send_failures``, ``dropped``): the next cycle
+    carries a fresh value, so a stale retry later would only add load.  Never
+    fatal.  After ``bus.lost_after_failures`` consecutive failed sends, or any
+    receive error, the interface counts as *lost*.
+
+Lost interface
+    The bus is shut down and reopened in :meth:`BusPort.poll` (called between
+    frames) after ``bus.reopen_backoff_s``, doubling after every failed
+    attempt up to ``bus.reopen_backoff_max_s``.  Meanwhile the frames go on:
+    the plant keeps stepping, nothing is received and sends are dropped and
+    counted.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from typing import Any
+
+import can
+
+from auxhil.errors import BusError
+from auxhil.runtime.busparams import BusParams
+
+LOG = logging.getLogger(__name__)
+
+#: opens a bus from python-can keyword arguments (tests inject doubles)
+Opener = Callable[..., can.BusABC]
+
+#: exceptions python-can interfaces raise for I/O problems
+BUS_EXCEPTIONS: tuple[type[BaseException], ...] = (can.CanError, OSError, ValueError)
+
+
+def _default_opener(**kwargs: Any) -> can.BusABC:
+    return can.Bus(**kwargs)
+
+
+def filters_natively(bus: can.BusABC) -> bool:
+    """True when ``bus`` applies receive filters below python-can (kernel or hardware)."""
+    native = type(bus)._apply_filters is not can.BusABC._apply_filters
+    return native and bool(getattr(bus, "_is_filtered", True))
+
+
+class BusPort:
+    """One python-can bus with failure accounting and reopen-with-backoff."""
+
+    def __init__(
+        self,
+        name: str,
+        interface: str,
+        channel: str,
+        params: BusParams,
+        filters: list[dict[str, Any]] | None = None,
+        opener: Opener | None = None,
+    ) -> None:
+        self.name = name
+        self.interface = interface
+        self.channel = channel
+        self.params = params
+        self.filters = filters or None
+        self.opener = opener or _default_opener
+        self.bus: can.BusABC | None = None
+        #: whether the open bus filters natively (see the module notes)
+        self.kernel_filtered = False
+        #: frames received, sent, failed send attempts, messages dropped unsent
+        self.received = 0
+        self.sent = 0
+        self.send_failures = 0
+        self.dropped = 0
+        #: receive errors, times the interface was lost, reopen attempts, successful reopens
+        self.recv_errors = 0
+        self.losses = 0
+        self.reopen_attempts = 0
+        self.reopens = 0
+        self._consecutive_failures = 0
+        self._backoff = params.reopen_backoff_s
+        self._next_attempt = 0.0
+        self._cap = params.drain_max_frames
+        self._retries = params.send_retries
+        self._lost_after = params.lost_after_failures
+
+    # -- life cycle --------------------------------------------------------
+
+    @property
+    def up(self) -> bool:
+        return self.bus is not None
+
+    @property
+    def errors(self) -> int:
+        """Every bus problem so far (failed sends, receive errors, losses)."""
+        return self.send_failures + self.recv_errors + self.losses
+
+    def _open_bus(self) -> can.BusABC:
+        kwargs: dict[str, Any] = {
+            "interface": self.interface,
+            "channel": self.channel,
+            "bitrate": self.params.bitrate,
+        }
+        if self.filters:
+            kwargs["can_filters"] = self.filters
+        bus = self.opener(**kwargs)
+        native = bool(self.filters) and filters_natively(bus)
+        if self.filters and not native:
+            bus.set_filters(None)
+        self.kernel_filtered = native
+        return bus
+
+    def open(self) -> None:
+        """First open: a failure here is a :class:`BusError` (nothing runs yet)."""
+        try:
+            self.bus = self._open_bus()
+        except BUS_EXCEPTIONS as err:
+            raise BusError(
+                f"bus.{self.name}: expected to open python-can interface {self.interface!r} "
+                f"channel {self.channel!r}, but got {type(err).__name__}: {err}"
+            ) from err
+        LOG.info(
+            "%s bus open: %s %s (%s filters)",
+            self.name, self.interface, self.channel, "kernel" if self.kernel_filtered else "codec",
+        )
+
+    def close(self) -> None:
+        bus, self.bus = self.bus, None
+        if bus is not None:
+            try:
+                bus.shutdown()
+            except BUS_EXCEPTIONS as err:
+                LOG.warning("%s bus: shutdown failed: %s", self.name, err)
+
+    def lose(self, now: float, err: BaseException | str) -> None:
+        """Mark the interface lost: shut it down and schedule a reopen."""
+        if self.bus is None:
+            return
+        self.losses += 1
+        LOG.warning(
+            "%s bus lost (%s); reopening in %.2f s (loss %d)", self.name, err, self._backoff, self.losses
+        )
+        self.close()
+        self._consecutive_failures = 0
+        self._next_attempt = now + self._backoff
+
+    def poll(self, now: float) -> bool:
+        """Between frames: reopen a lost interface when its backoff has passed. True if it is up."""
+        if self.bus is not None:
+            return True
+        if now < self._next_attempt:
+            return False
+        self.reopen_attempts += 1
+        try:
+            self.bus = self._open_bus()
+        except BUS_EXCEPTIONS as err:
+            self._backoff = min(self._backoff * 2.0, self.params.reopen_backoff_max_s)
+            self._next_attempt = now + self._backoff
+            LOG.warning("%s bus: reopen failed (%s); next attempt in %.2f s", self.name, err, self._backoff)
+            return False
+        self.reopens += 1
+        self._backoff = self.params.reopen_backoff_s
+        LOG.warning("%s bus reopened: %s %s", self.name, self.interface, self.channel)
+        return True
+
+    # -- per frame ---------------------------------------------------------
+
+    def drain(
+        self,
+        feed: Callable[[can.Message, float, str], object],
+        now: float,
+        role: str,
+        record: Callable[[can.Message], object] | None,
+    ) -> int:
+        """Read at most ``drain_max_frames`` frames; hand each to ``feed`` (and ``record``)."""
+        bus = self.bus
+        if bus is None:
+            return 0
+        recv = bus.recv
+        n = 0
+        cap = self._cap
+        try:
+            while n < cap:
+                msg = recv(0.0)
+                if msg is None:
+                    break
+                n += 1
+                feed(msg, now, role)
+                if record is not None:
+                    record(msg)
+        except BUS_EXCEPTIONS as err:
+            self.recv_errors += 1
+            self.received += n
+            self.lose(now, f"receive failed: {err}")
+            return n
+        self.received += n
+        return n
+
+    def send(self, msg: can.Message, now: float) -> bool:
+        """Send ``msg`` now; retry, then drop and count (see the module notes). Never raises."""
+        bus = self.bus
+        if bus is None:
+            self.dropped += 1
+            return False
+        err: BaseException | None = None
+        for _ in range(self._retries + 1):
+            try:
+                bus.send(msg, 0.0)
+            except BUS_EXCEPTIONS as e:
+                self.send_failures += 1
+                err = e
+                continue
+            self.sent += 1
+            self._consecutive_failures = 0
+            return True
+        self.dropped += 1
+        self._consecutive_failures += 1
+        if self._consecutive_failures >= self._lost_after:
+            self.lose(now, f"{self._consecutive_failures} sends failed in a row, last: {err}")
+        return False
+
+    def counters(self) -> dict[str, int]:
+        return {
+            "received": self.received,
+            "sent": self.sent,
+            "send_failures": self.send_failures,
+            "dropped": self.dropped,
+            "recv_errors": self.recv_errors,
+            "losses": self.losses,
+            "reopen_attempts": self.reopen_attempts,
+            "reopens": self.reopens,
+        }
+
+
+class BusSet:
+    """The ports the codec's roles need, built from the ``bus:`` section."""
+
+    def __init__(
+        self,
+        params: BusParams,
+        roles: tuple[str, ...] | list[str],
+        filters_of: Callable[[str], list[dict[str, Any]]],
+        opener: Opener | None = None,
+    ) -> None:
+        self.params = params
+        main = BusPort("main", params.interface, params.channel, params, opener=opener)
+        self.ports: list[BusPort] = [main]
+        #: role -> port
+        self.by_role: dict[str, BusPort] = {}
+        main_filters: list[dict[str, Any]] = []
+        for role in roles:
+            if role == "lin" and params.lin_interface is not None and params.lin_channel is not None:
+                lin = BusPort("lin", params.lin_interface, params.lin_channel, params, opener=opener)
+                lin.filters = list(filters_of(role)) or None
+                self.ports.append(lin)
+                self.by_role[role] = lin
+            else:
+                main_filters.extend(filters_of(role))
+                self.by_role[role] = main
+        if "main" not in self.by_role:
+            self.by_role["main"] = main
+        main.filters = main_filters or None
+        #: (port, role handed to the codec for frames read from it)
+        self.readers: list[tuple[BusPort, str]] = [(p, p.name) for p in self.ports]
+
+    def open(self) -> None:
+        opened: list[BusPort] = []
+        try:
+            for port in self.ports:
+                port.open()
+                opened.append(port)
+        except BusError:
+            for port in opened:
+                port.close()
+            raise
+
+    def close(self) -> None:
+        for port in self.ports:
+            port.close()
+
+    def poll(self, now: float) -> None:
+        for port in self.ports:
+            if port.bus is None:
+                port.poll(now)
+
+    @property
+    def up(self) -> bool:
+        return all(p.bus is not None for p in self.ports)
+
+    @property
+    def errors(self) -> int:
+        return sum(p.errors for p in self.ports)

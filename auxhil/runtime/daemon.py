@@ -1,0 +1,537 @@
+"""The HiL daemon: plant + codec + buses (+ built-in ECU emulator, + recorder) on the frame loop.
+
+Per frame (the measured *compute*, see :mod:`auxhil.runtime.loop`):
+
+1. drain every bus (bounded), each frame handed to ``codec.feed`` and the recorder,
+2. ``codec.inputs(now)`` (newest value per input, timeouts applied),
+3. ``plant.step(inputs)`` once,
+4. ``codec.frames_due(tick, frame_s, outputs, status)`` on the cycle-time grid,
+   each frame sent on its role's bus and recorded.
+
+Between frames (housekeeping, in the frame's slack): the built-in ECU
+emulator sends its due command frames (they are read in the next frame, as
+from a real ECU), lost buses are reopened, the recorder is flushed (at least
+once a second), a prepared parameter reload is swapped in, and once per
+status interval the ``SIM_Status`` fields are refreshed, the one-line status
+is written, systemd's watchdog is fed while the loop is healthy and the young
+garbage-collector generations are collected.
+
+Signals: SIGTERM and SIGINT stop the loop after the current frame (then
+flush, close, summary, exit 0).  SIGHUP reloads the parameter file: it is
+read and checked in a helper thread (frames keep running; the interpreter's
+switch interval is lowered meanwhile so the loop gets the GIL back quickly)
+and the new plant parameters take effect at a frame boundary, the device
+states carried over.  An invalid file is refused, the error logged, the old
+parameters kept.  Changes outside the plant's sections (``runtime``,
+``bus``, ``mapping``) are logged as needing a restart and not applied.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import gc
+import logging
+import math
+import os
+import signal
+import sys
+import threading
+import time
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import FrameType
+from typing import Any, TextIO
+
+import can
+import numpy as np
+
+from auxhil.config import Config, load_config
+from auxhil.errors import AuxhilError, ConfigError
+from auxhil.plant.plant import Plant, build_plant
+from auxhil.runtime.busio import BusSet, Opener
+from auxhil.runtime.busparams import BusParams
+from auxhil.runtime.clock import Clock, MonotonicClock
+from auxhil.runtime.loop import FrameLoop, StatsSnapshot
+from auxhil.runtime.notify import Notifier
+
+LOG = logging.getLogger(__name__)
+
+#: sections whose changes a SIGHUP reload does not apply (they need a restart)
+RESTART_SECTIONS = ("runtime", "bus", "mapping")
+
+_MCL_CURRENT = 1
+_MCL_FUTURE = 2
+
+
+@dataclass
+class DaemonResult:
+    """What a daemon run did (also logged as the summary)."""
+
+    stop_reason: str | None
+    stats: StatsSnapshot
+    #: simulated time reached, s
+    sim_time_s: float
+    #: port name -> counters
+    bus: dict[str, dict[str, int]]
+    #: the codec's counters
+    codec: dict[str, Any]
+    #: device name -> faults
+    device_faults: dict[str, int]
+    #: parameter reloads applied / refused
+    reloads: int
+    reloads_refused: int
+    #: frames recorded (received + sent), 0 without a recorder
+    recorded: int = 0
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def summary(self) -> str:
+        bus = ", ".join(
+            f"{name} rx {c['received']} tx {c['sent']} dropped {c['dropped']} lost {c['losses']}"
+            for name, c in self.bus.items()
+        )
+        faults = ", ".join(f"{k} {v}" for k, v in self.device_faults.items() if v) or "none"
+        return (
+            f"auxhil stopped ({self.stop_reason}) at t={self.sim_time_s:.2f} s: {self.stats.line()}; "
+            f"bus {bus}; device faults {faults}; reloads {self.reloads} (refused {self.reloads_refused})"
+            + (f"; recorded {self.recorded} frames" if self.recorded else "")
+        )
+
+
+def _counters_dict(obj: object) -> dict[str, Any]:
+    if obj is None:
+        return {}
+    if isinstance(obj, dict):
+        return dict(obj)
+    if hasattr(obj, "__dataclass_fields__"):
+        return {k: getattr(obj, k) for k in obj.__dataclass_fields__}
+    return {"value": obj}
+
+
+def _transfer_state(old: Plant, new: Plant) -> None:
+    """Carry the simulation state of ``old`` over to ``new`` (same devices, new parameters)."""
+    new.tick = old.tick
+    new.belt_state = old.belt_state
+    new._belt_started = old._belt_started
+    new.counters = old.counters
+    for i, dev in enumerate(new.devices):
+        if i >= len(old.devices) or old.devices[i].name != dev.name:
+            continue
+        x_old = old.states[i]
+        x_new = new.states[i]
+        same = type(x_old) is type(x_new)
+        if same and isinstance(x_old, np.ndarray):
+            same = x_old.shape == x_new.shape
+        if same:
+            new.states[i] = x_old
+            new.held[i] = dict(old.held[i])
+        else:
+            LOG.warning("reload: %s state layout changed, the device starts from its initial state", dev.name)
+
+
+def rss_bytes() -> int:
+    """Resident set size of this process, bytes (0 where /proc is missing)."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("VmRSS:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return 0
+
+
+def apply_realtime(runtime: Any) -> list[str]:
+    """SCHED_FIFO, CPU affinity and mlockall as configured; returns what could not be applied."""
+    problems: list[str] = []
+    if runtime.cpu_affinity:
+        try:
+            os.sched_setaffinity(0, set(runtime.cpu_affinity))
+        except (OSError, AttributeError) as err:
+            problems.append(f"runtime.cpu_affinity: could not pin to {list(runtime.cpu_affinity)}: {err}")
+    if runtime.realtime_priority > 0:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(runtime.realtime_priority))
+        except (OSError, AttributeError) as err:
+            problems.append(
+                f"runtime.realtime_priority: could not set SCHED_FIFO {runtime.realtime_priority} "
+                f"(needs CAP_SYS_NICE or LimitRTPRIO): {err}"
+            )
+    if runtime.lock_memory:
+        try:
+            libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+            if libc.mlockall(_MCL_CURRENT | _MCL_FUTURE) != 0:
+                errno = ctypes.get_errno()
+                problems.append(
+                    f"runtime.lock_memory: mlockall failed ({os.strerror(errno)}; needs CAP_IPC_LOCK "
+                    "or LimitMEMLOCK=infinity)"
+                )
+        except (OSError, AttributeError) as err:
+            problems.append(f"runtime.lock_memory: mlockall unavailable: {err}")
+    for p in problems:
+        LOG.warning("%s", p)
+    return problems
+
+
+class Daemon:
+    """The simulator daemon; build it, then :meth:`run` it (or :meth:`step_frames` in tests).
+
+    ``config``: the checked parameters; ``config_path``/``overrides``: where
+    a SIGHUP reload reads them again.  ``ecu``: a scenario for the built-in
+    ECU emulator (``None``: no emulator); ``ecu_loop``: play it again from
+    the start when it ends.  ``record``: a log path for every received and
+    sent frame.  ``clock``/``opener``/``notifier``/``status_stream`` are the
+    seams for tests.
+    """
+
+    def __init__(
+        self,
+        config: Config,
+        *,
+        config_path: Path | None = None,
+        overrides: Iterable[str] = (),
+        ecu: Any = None,
+        ecu_loop: bool = True,
+        record: Path | None = None,
+        record_max_bytes: int | None = None,
+        duration_s: float | None = None,
+        clock: Clock | None = None,
+        opener: Opener | None = None,
+        notifier: Notifier | None = None,
+        status_stream: TextIO | None = None,
+    ) -> None:
+        from auxhil.bus.codec import Codec
+
+        self.config = config
+        self.config_path = config_path
+        self.overrides = tuple(overrides)
+        rt = config.runtime
+        self.frame_s = rt.frame_s
+        self.clock: Clock = clock if clock is not None else MonotonicClock(spin_s=rt.spin_s)
+        self.notifier = notifier if notifier is not None else Notifier()
+        self.status_stream = status_stream
+        self.plant = build_plant(config, "hil")
+        self.codec = Codec.from_config(config, self.plant.output_names)
+        bus_params = config.section("bus", BusParams)
+        self.buses = BusSet(bus_params, tuple(self.codec.roles), self.codec.receive_filters, opener)
+        self.ecu: Any = None
+        self.ecu_buses: BusSet | None = None
+        self._ecu_ticks = 0
+        self.ecu_loop = ecu_loop
+        if ecu is not None:
+            from auxhil.ecu import EcuEmulator
+
+            ecu_codec = Codec.from_config(config, self.plant.output_names)
+            self.ecu = EcuEmulator(ecu, ecu_codec)
+            self._ecu_ticks = max(1, round(float(self.ecu.duration_s) / self.frame_s))
+            self.ecu_buses = BusSet(bus_params, tuple(ecu_codec.roles), lambda _role: [], opener)
+        self.record_path = record
+        self.record_max_bytes = record_max_bytes
+        self.recorder: Any = None
+        self.duration_s = duration_s
+        self._end_tick = None if duration_s is None else max(1, round(duration_s / self.frame_s))
+        self.loop = FrameLoop(
+            self.clock,
+            self.frame_s,
+            self._frame,
+            policy=rt.overrun_policy,
+            housekeeping=self._housekeeping,
+            stats_interval_s=rt.stats_interval_s,
+            name="auxhil",
+        )
+        beat_s = rt.status_interval_s if rt.status_interval_s > 0 else 1.0
+        if self.notifier.watchdog_s is not None:
+            beat_s = min(beat_s, self.notifier.watchdog_s / 2.0)
+        self._beat_every = max(1, round(beat_s / self.frame_s))
+        self._status_every = max(1, round(rt.status_interval_s / self.frame_s)) if rt.status_interval_s > 0 else 0
+        self._last_beat_overruns = 0
+        self.healthy = True
+        self.outputs: dict[str, float] = {}
+        self._faults_seen: dict[str, int] = {}
+        self.status = self._make_status()
+        self._ready_sent = False
+        self._reload_requested = False
+        self._reload_thread: threading.Thread | None = None
+        self._reload_result: tuple[Config, Plant] | BaseException | None = None
+        self._reload_lock = threading.Lock()
+        self.reloads = 0
+        self.reloads_refused = 0
+        self._wall = time.time
+        self._gc_managed = False
+        self._started = False
+        self._closed = False
+        # hot-path bindings
+        self._feed = self.codec.feed
+        self._single_port = self.buses.ports[0] if len(self.buses.ports) == 1 else None
+
+    # -- status ------------------------------------------------------------
+
+    def _make_status(self) -> Any:
+        from auxhil.bus.codec import SimStatus
+
+        stats = self.loop.stats
+        faults = self.plant.counters.device_faults
+        names = [d.name for d in self.plant.devices]
+        flags = 0
+        for i, name in enumerate(names):
+            if name in self.plant.counters.faulted_now or faults.get(name, 0) > self._faults_seen.get(name, 0):
+                flags |= 1 << i
+        self._faults_seen = dict(faults)
+        values = {
+            "overruns": stats.overruns,
+            "worst_compute_us": stats.compute_max_s * 1e6,
+            "fault_flags": flags,
+            "bus_errors": self.buses.errors,
+        }
+        wanted = getattr(SimStatus, "__dataclass_fields__", {})
+        return SimStatus(**{k: v for k, v in values.items() if k in wanted})
+
+    def status_line(self) -> str:
+        o = self.outputs
+        snap = self.loop.stats
+        med, p99, mx = snap.recent_us()
+        port = self.buses.ports[0]
+
+        def g(name: str) -> float:
+            v = o.get(name, math.nan)
+            return float(v)
+
+        return (
+            f"t={self.plant.time_s:8.2f}s eng {g('engine_speed_rpm'):5.0f}rpm "
+            f"T ac {g('ac_torque_nm'):5.1f} alt {g('alt_torque_nm'):5.1f} pump {g('pump_torque_nm'):5.1f} "
+            f"crank {g('crank_load_torque_nm'):5.1f}Nm | alt {g('alt_current_a'):6.1f}A "
+            f"{g('battery_voltage_v'):5.2f}V | frame {med:4.0f}/{p99:4.0f}/{mx:4.0f}us "
+            f"ovr {snap.overruns} skip {snap.skipped} | rx {port.received} tx {port.sent} "
+            f"{'up' if self.buses.up else 'DOWN'}"
+        )
+
+    # -- the frame -----------------------------------------------------------
+
+    def _frame(self, tick: int) -> None:
+        now = self.clock.now()
+        rec = self.recorder
+        record = rec.record if rec is not None else None
+        feed = self._feed
+        for port, role in self.buses.readers:
+            port.drain(feed, now, role, record)
+        codec = self.codec
+        outputs = self.plant.step(codec.inputs(now))
+        self.outputs = outputs
+        due = codec.frames_due(tick, self.frame_s, outputs, self.status)
+        if due:
+            wall = self._wall()
+            single = self._single_port
+            by_role = self.buses.by_role
+            for role, msg in due:
+                msg.timestamp = wall
+                msg.is_rx = False
+                (single if single is not None else by_role[role]).send(msg, now)
+                if record is not None:
+                    record(msg)
+
+    def _housekeeping(self, tick: int, now: float) -> None:
+        ecu = self.ecu
+        if ecu is not None and self.ecu_buses is not None:
+            eb = self.ecu_buses
+            if self._ecu_ticks and not self.ecu_loop and tick + 1 >= self._ecu_ticks:
+                ecu_tick = None
+            else:
+                ecu_tick = (tick + 1) % self._ecu_ticks if self.ecu_loop else tick + 1
+            for port, role in eb.readers:
+                port.drain(_discard, now, role, None)  # keep the emulator's receive queue empty
+            if ecu_tick is not None:
+                by_role = eb.by_role
+                for role, msg in ecu.frames_due(ecu_tick, self.frame_s):
+                    by_role[role].send(msg, now)
+            if not eb.up:
+                eb.poll(now)
+        if not self.buses.up:
+            self.buses.poll(now)
+        if self.recorder is not None:
+            self.recorder.flush_if_due(now)
+        if self._reload_requested:
+            self._start_reload()
+        if self._reload_result is not None:
+            self._finish_reload()
+        frames = tick + 1
+        if frames % self._beat_every == 0:
+            self._beat()
+        if self._status_every and frames % self._status_every == 0 and self.status_stream is not None:
+            self.status_stream.write(self.status_line() + "\n")
+            self.status_stream.flush()
+        if not self._ready_sent:
+            self._ready_sent = True
+            self.notifier.ready(f"serving {self.buses.params.interface} {self.buses.params.channel}")
+        if self._end_tick is not None and frames >= self._end_tick:
+            self.loop.request_stop()
+
+    def _beat(self) -> None:
+        stats = self.loop.stats
+        overruns = stats.overruns
+        self.healthy = overruns - self._last_beat_overruns <= self.config.runtime.watchdog_max_overruns
+        self._last_beat_overruns = overruns
+        self.status = self._make_status()
+        if self.healthy:
+            self.notifier.watchdog()
+        if self._gc_managed:
+            gc.collect(1)
+
+    # -- reload ------------------------------------------------------------
+
+    def request_reload(self) -> None:
+        """Reload the parameter file at the next frame boundary (async-signal safe)."""
+        self._reload_requested = True
+
+    def _start_reload(self) -> None:
+        self._reload_requested = False
+        if self._reload_thread is not None:
+            LOG.warning("reload: one is already in progress; request ignored")
+            return
+        self._switch = sys.getswitchinterval()
+        sys.setswitchinterval(1e-4)
+        self._reload_thread = threading.Thread(target=self._prepare_reload, name="auxhil-reload", daemon=True)
+        self._reload_thread.start()
+
+    def _prepare_reload(self) -> None:
+        try:
+            new_config = load_config(self.config_path, self.overrides)
+            if new_config.runtime.frame_s != self.config.runtime.frame_s:
+                raise ConfigError(
+                    [
+                        f"runtime.frame_s: expected {self.config.runtime.frame_s} (a change needs a restart), "
+                        f"but got {new_config.runtime.frame_s}"
+                    ],
+                    new_config.source,
+                )
+            new_plant = build_plant(new_config, "hil")
+            if new_plant.output_names != self.plant.output_names:
+                raise ConfigError(["<devices>: expected the same plant outputs, but the file changes them"])
+            result: tuple[Config, Plant] | BaseException = (new_config, new_plant)
+        except (AuxhilError, ValueError, TypeError, KeyError) as err:
+            result = err
+        with self._reload_lock:
+            self._reload_result = result
+
+    def _finish_reload(self) -> None:
+        with self._reload_lock:
+            result, self._reload_result = self._reload_result, None
+        if self._reload_thread is not None:
+            self._reload_thread.join()
+            self._reload_thread = None
+        sys.setswitchinterval(self._switch)
+        if isinstance(result, BaseException):
+            self.reloads_refused += 1
+            LOG.error("reload refused, old parameters kept: %s", result)
+            return
+        assert result is not None
+        new_config, new_plant = result
+        _transfer_state(self.plant, new_plant)
+        later = [s for s in RESTART_SECTIONS if new_config.raw.get(s) != self.config.raw.get(s)]
+        self.plant = new_plant
+        self.config = new_config
+        self.reloads += 1
+        LOG.warning("reloaded parameters from %s", new_config.source)
+        if later:
+            LOG.warning("reload: changes in %s take effect after a restart", ", ".join(later))
+
+    # -- life cycle --------------------------------------------------------
+
+    def start(self) -> None:
+        """Open buses and the recorder; apply the real-time options."""
+        if self._started:
+            return
+        self._started = True
+        self.buses.open()
+        try:
+            if self.ecu_buses is not None:
+                self.ecu_buses.open()
+            if self.record_path is not None:
+                from auxhil.bus.recorder import Recorder
+
+                self.recorder = Recorder(self.record_path, max_bytes=self.record_max_bytes)
+        except BaseException:
+            self.close()
+            raise
+        apply_realtime(self.config.runtime)
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        if self._gc_managed:
+            gc.enable()
+            gc.unfreeze()
+            self._gc_managed = False
+        if self.ecu_buses is not None:
+            self.ecu_buses.close()
+        self.buses.close()
+        if self.recorder is not None:
+            try:
+                self.recorder.close()
+            finally:
+                self.recorder = None
+
+    def _freeze_gc(self) -> None:
+        if self.config.runtime.gc_freeze and not self._gc_managed:
+            gc.collect()
+            gc.freeze()
+            gc.disable()
+            self._gc_managed = True
+
+    def step_frames(self, n: int) -> StatsSnapshot:
+        """Run ``n`` frames on the daemon's clock (tests: a FakeClock); no signals, no summary."""
+        self.start()
+        return self.loop.run(max_frames=n, start=self.clock.now() if self.loop.stats.frames == 0 else None)
+
+    def run(self, install_signals: bool = True) -> DaemonResult:
+        """Run until stopped (signal, duration, overrun policy); close everything; return the result."""
+        old: dict[int, Any] = {}
+        try:
+            self.start()
+            if install_signals and threading.current_thread() is threading.main_thread():
+                old = self._install_signals()
+            self._freeze_gc()
+            self.loop.run()
+        finally:
+            self.notifier.stopping()
+            for sig, handler in old.items():
+                signal.signal(sig, handler)
+            recorded = getattr(self.recorder, "count", 0) if self.recorder is not None else 0
+            self.close()
+        result = self.result(recorded)
+        LOG.info("%s", result.summary())
+        if self.status_stream is not None:
+            self.status_stream.write(result.summary() + "\n")
+            self.status_stream.flush()
+        return result
+
+    def result(self, recorded: int = 0) -> DaemonResult:
+        return DaemonResult(
+            stop_reason=self.loop.stop_reason,
+            stats=self.loop.stats.snapshot(),
+            sim_time_s=self.plant.time_s,
+            bus={p.name: p.counters() for p in self.buses.ports},
+            codec=_counters_dict(getattr(self.codec, "counters", None)),
+            device_faults=dict(self.plant.counters.device_faults),
+            reloads=self.reloads,
+            reloads_refused=self.reloads_refused,
+            recorded=int(recorded or 0),
+        )
+
+    def _install_signals(self) -> dict[int, Any]:
+        def stop(signum: int, _frame: FrameType | None) -> None:
+            self.loop.request_stop()
+
+        def hup(signum: int, _frame: FrameType | None) -> None:
+            self.request_reload()
+
+        old: dict[int, Any] = {}
+        for sig, handler in ((signal.SIGTERM, stop), (signal.SIGINT, stop), (signal.SIGHUP, hup)):
+            old[sig] = signal.signal(sig, handler)
+        return old
+
+
+def _discard(msg: can.Message, now: float, role: str) -> None:
+    return None
+

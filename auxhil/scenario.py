@@ -1,0 +1,219 @@
+"""Scenario files: a duration, a fidelity, parameters and input time series.
+
+The format is DESIGN.md's::
+
+    duration_s: 10.0
+    fidelity: hil            # or mil
+    step_s: 0.0016           # optional; each fidelity has a default
+    config: ../default.yaml  # optional base parameter file, relative to the scenario
+    overrides:               # optional dotted parameter overrides
+      alternator.poles: 12
+    inputs:                  # a constant, or piecewise-linear [[t_s, value], ...]
+      engine_speed_rpm: [[0, 1000], [3, 1000], [6, 2200]]   # two points at one time = a step
+
+Every problem is collected and refused in one :class:`~auxhil.errors.ScenarioError`
+naming its key path, before anything runs.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from auxhil.config import DEFAULT_CONFIG, Config, config_from_data, read_yaml
+from auxhil.errors import ConfigError, ScenarioError
+from auxhil.plant.base import FIDELITIES, Fidelity
+from auxhil.signals import INPUTS
+
+SCENARIO_KEYS = ("duration_s", "fidelity", "step_s", "config", "overrides", "inputs", "description")
+
+
+@dataclass(frozen=True)
+class PiecewiseLinear:
+    """A piecewise-linear signal; two points at one time make a step.
+
+    Before the first point it holds the first value, after the last the last.
+    At a step time it takes the value after the step.
+    """
+
+    #: breakpoint times, s, non-decreasing
+    times: tuple[float, ...]
+    #: values at the breakpoints
+    values: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        if len(self.times) != len(self.values) or not self.times:
+            raise ValueError("expected as many times as values, at least one")
+
+    @classmethod
+    def constant(cls, value: float) -> PiecewiseLinear:
+        return cls((0.0,), (float(value),))
+
+    def at(self, t: float) -> float:
+        times = self.times
+        i = bisect.bisect_right(times, t) - 1
+        if i < 0:
+            return self.values[0]
+        if i >= len(times) - 1:
+            return self.values[-1]
+        t0, t1 = times[i], times[i + 1]
+        v0, v1 = self.values[i], self.values[i + 1]
+        return v0 + (v1 - v0) * (t - t0) / (t1 - t0)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    #: simulated duration, s
+    duration_s: float
+    #: model fidelity the scenario asks for
+    fidelity: Fidelity
+    #: base step, s; None = the fidelity's default
+    step_s: float | None
+    #: checked parameters (base file plus overrides)
+    config: Config
+    #: input name -> time series; inputs not named take the parameter file's defaults
+    inputs: Mapping[str, PiecewiseLinear]
+    #: where the scenario came from
+    source: str
+    #: free text
+    description: str = ""
+
+    def inputs_at(self, t: float) -> dict[str, float]:
+        """The value of every input the scenario names, at time ``t``."""
+        return {name: series.at(t) for name, series in self.inputs.items()}
+
+
+def _is_num(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _parse_series(name: str, value: Any, problems: list[str]) -> PiecewiseLinear | None:
+    path = f"inputs.{name}"
+    if value is None and name == "ac_torque_limit_nm":
+        return PiecewiseLinear.constant(math.inf)
+    if _is_num(value):
+        return PiecewiseLinear.constant(float(value))
+    if not isinstance(value, list) or not value:
+        problems.append(f"{path}: expected a number or a list of [t_s, value] pairs, but got {value!r}")
+        return None
+    times: list[float] = []
+    values: list[float] = []
+    for i, point in enumerate(value):
+        if not (isinstance(point, list) and len(point) == 2 and _is_num(point[0]) and _is_num(point[1])):
+            problems.append(f"{path}[{i}]: expected a pair [t_s, value] of numbers, but got {point!r}")
+            return None
+        times.append(float(point[0]))
+        values.append(float(point[1]))
+    for i in range(1, len(times)):
+        if times[i] < times[i - 1]:
+            problems.append(
+                f"{path}[{i}]: expected times in non-decreasing order, but got {times[i]} after {times[i - 1]}"
+            )
+            return None
+        if i >= 2 and times[i] == times[i - 1] == times[i - 2]:
+            problems.append(
+                f"{path}[{i}]: expected at most two points at one time (a step), but got three at {times[i]}"
+            )
+            return None
+    if times[0] < 0:
+        problems.append(f"{path}[0]: expected a time >= 0, but got {times[0]}")
+        return None
+    sig = INPUTS[name]
+    for i, v in enumerate(values):
+        if not sig.minimum <= v <= sig.maximum:
+            problems.append(
+                f"{path}[{i}]: expected a value in [{sig.minimum}, {sig.maximum}] {sig.unit}, but got {v}"
+            )
+            return None
+    return PiecewiseLinear(tuple(times), tuple(values))
+
+
+def scenario_from_data(
+    data: Any,
+    source: str = "<scenario>",
+    base_dir: Path | None = None,
+    overrides: Mapping[str, Any] | None = None,
+) -> Scenario:
+    """Check scenario data; raise one ScenarioError with every problem."""
+    if not isinstance(data, Mapping):
+        raise ScenarioError([f"<top level>: expected a mapping, but got {data!r}"], source)
+    problems: list[str] = []
+    for key in data:
+        if key not in SCENARIO_KEYS:
+            problems.append(f"{key}: expected one of the keys {', '.join(SCENARIO_KEYS)}, but got an unknown key")
+    duration: Any = data.get("duration_s")
+    if "duration_s" not in data:
+        problems.append("duration_s: expected a number > 0, but the key is missing")
+    elif not (_is_num(duration) and duration > 0):
+        problems.append(f"duration_s: expected a number > 0, but got {duration!r}")
+    fidelity = data.get("fidelity", "hil")
+    if fidelity not in FIDELITIES:
+        problems.append(f"fidelity: expected one of hil, mil, but got {fidelity!r}")
+    step = data.get("step_s")
+    if step is not None and not (_is_num(step) and 0 < step <= 1.0):
+        problems.append(f"step_s: expected a number in (0, 1] s, but got {step!r}")
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        problems.append(f"description: expected a string, but got {description!r}")
+    # parameters
+    cfg_path = data.get("config")
+    config: Config | None = None
+    if cfg_path is not None and not isinstance(cfg_path, str):
+        problems.append(f"config: expected a path (string), but got {cfg_path!r}")
+    raw_overrides = data.get("overrides") or {}
+    if not isinstance(raw_overrides, Mapping):
+        problems.append(f"overrides: expected a mapping of dotted keys, but got {raw_overrides!r}")
+        raw_overrides = {}
+    merged = {**raw_overrides, **(overrides or {})}
+    try:
+        if isinstance(cfg_path, str):
+            p = Path(cfg_path)
+            if not p.is_absolute():
+                p = (base_dir or Path.cwd()) / p
+            cfg_file = p
+        else:
+            cfg_file = DEFAULT_CONFIG
+        config = config_from_data(read_yaml(cfg_file), merged, source=str(cfg_file))
+    except ConfigError as err:
+        prefix = "config" if not merged else "overrides"
+        problems.extend(f"{prefix}: {p}" for p in err.problems)
+    # inputs
+    raw_inputs = data.get("inputs") or {}
+    series: dict[str, PiecewiseLinear] = {}
+    if not isinstance(raw_inputs, Mapping):
+        problems.append(f"inputs: expected a mapping of input names, but got {raw_inputs!r}")
+    else:
+        for name, value in raw_inputs.items():
+            if name not in INPUTS:
+                problems.append(
+                    f"inputs.{name}: expected one of the inputs {', '.join(INPUTS)}, but got an unknown input"
+                )
+                continue
+            s = _parse_series(name, value, problems)
+            if s is not None:
+                series[name] = s
+    if problems or config is None:
+        raise ScenarioError(problems, source)
+    return Scenario(
+        duration_s=float(duration),  # type: ignore[arg-type]
+        fidelity=fidelity,
+        step_s=None if step is None else float(step),
+        config=config,
+        inputs=series,
+        source=source,
+        description=description,
+    )
+
+
+def load_scenario(path: str | Path, overrides: Mapping[str, Any] | None = None) -> Scenario:
+    """Load and check a scenario file; relative ``config:`` paths are relative to it."""
+    p = Path(path)
+    try:
+        data = read_yaml(p)
+    except ConfigError as err:
+        raise ScenarioError(err.problems) from err
+    return scenario_from_data(data, source=str(p), base_dir=p.resolve().parent, overrides=overrides)

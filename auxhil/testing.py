@@ -1,0 +1,1 @@
+"""pytest plugin and fixtures for virtual-bus integration tests (see README)."""

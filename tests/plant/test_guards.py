@@ -1,0 +1,36 @@
+"""The plant's guards: inputs clamped and counted, faulted devices reset, outputs always finite."""
+
+from __future__ import annotations
+
+import math
+
+from auxhil.config import load_config
+from auxhil.plant.plant import Plant
+
+from .toys import NanAtDevice, ViscousDevice
+
+
+def test_non_finite_output_resets_the_device_and_the_others_keep_running() -> None:
+    cfg = load_config()
+    bad = NanAtDevice({3}, belt_key="pump", name="bad")
+    good = ViscousDevice(belt_key="alternator", name="good")
+    plant = Plant(cfg, [bad, good], 0.0016, "hil")
+    rows = [plant.step({"engine_speed_rpm": 1000.0}) for _ in range(6)]
+    assert all(math.isfinite(v) for row in rows for v in row.values())
+    assert plant.counters.device_faults == {"bad": 1}
+    assert [r["bad_steps"] for r in rows] == [1, 2, 0, 1, 2, 3]  # reset to the initial state at step 3
+    assert [r["good_steps"] for r in rows] == [1, 2, 3, 4, 5, 6]
+    assert rows[2]["pump_torque_nm"] == 0.0  # idle output while faulted
+
+
+def test_out_of_range_and_non_finite_inputs_are_clamped_or_replaced_and_counted() -> None:
+    cfg = load_config()
+    plant = Plant(cfg, [ViscousDevice()], 0.0016, "hil")
+    u = plant.complete_inputs({"engine_speed_rpm": 1e9, "ac_duty": -0.5, "electrical_load_w": float("nan"),
+                               "ac_torque_limit_nm": float("inf")})
+    assert u["engine_speed_rpm"] == 8000.0
+    assert u["ac_duty"] == 0.0
+    assert u["electrical_load_w"] == cfg.inputs.electrical_load_w
+    assert u["ac_torque_limit_nm"] == math.inf  # "no limit" is a legal value
+    assert plant.counters.clamped == {"engine_speed_rpm": 1, "ac_duty": 1}
+    assert plant.counters.non_finite_inputs == {"electrical_load_w": 1}
