@@ -23,6 +23,7 @@ import yaml
 from auxhil.errors import ConfigError
 from auxhil.params import Checks, build_into
 from auxhil.plant.belt import BeltParams
+from auxhil.bus.mapping import MappingParams
 from auxhil.runtime.busparams import BusParams
 from auxhil.signals import INPUTS
 
@@ -130,6 +131,7 @@ CORE_SECTIONS: dict[str, type] = {
     "belt": BeltParams,
     "inputs": InputParams,
     "bus": BusParams,
+    "mapping": MappingParams,
 }
 
 

@@ -199,7 +199,7 @@ def scenario_from_data(
     if problems or config is None:
         raise ScenarioError(problems, source)
     return Scenario(
-        duration_s=float(duration),  # type: ignore[arg-type]
+        duration_s=float(duration),
         fidelity=fidelity,
         step_s=None if step is None else float(step),
         config=config,

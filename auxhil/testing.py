@@ -1,1 +1,284 @@
-"""pytest plugin and fixtures for virtual-bus integration tests (see README)."""
+"""pytest plugin and fixtures for virtual-bus integration tests (docs/testing.md).
+
+Installed with auxhil (entry point ``pytest11: auxhil``), so in any project
+that has auxhil installed these fixtures are available:
+
+``auxhil_sim``
+    A :class:`SimHarness` on the shipped parameter file: the simulator
+    daemon in-process on a private python-can ``virtual`` channel, driven by
+    a :class:`~auxhil.runtime.clock.FakeClock` (simulated time only moves
+    when the test steps it), plus ``auxhil_sim.ecu``, an ECU-side handle
+    that sends command frames by signal name and reads the simulator's
+    frames back from the bus.
+``auxhil_sim_factory``
+    ``auxhil_sim_factory(config=None, overrides=None)`` builds more, or
+    differently configured, harnesses; all are closed after the test.
+
+Example::
+
+    def test_alternator_answers_a_load_step(auxhil_sim):
+        ecu = auxhil_sim.ecu
+        ecu.set(engine_speed_rpm=2000, electrical_load_w=800, alternator_setpoint_v=14.3)
+        auxhil_sim.run_for(1.0)
+        ecu.set(electrical_load_w=2500)
+        current = auxhil_sim.wait_until("alt_current_a", lambda a: a > 60, timeout_s=5.0)
+
+This module imports nothing heavy at import time: pytest loads it for every
+test session of the environment.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import os
+from collections.abc import Callable, Iterator, Mapping
+from typing import TYPE_CHECKING, Any
+
+import pytest
+
+if TYPE_CHECKING:
+    import can
+
+    from auxhil.bus.codec import Codec
+    from auxhil.config import Config
+    from auxhil.runtime.daemon import Daemon
+
+_channels = itertools.count()
+
+
+def _start_value(signal: Any) -> float:
+    """A signal's initial value, or 0 clamped into its range."""
+    if signal.initial is not None:
+        return float(signal.initial)  # cantools: already scaled (raw_initial is the raw one)
+    lo = signal.minimum if signal.minimum is not None else -math.inf
+    hi = signal.maximum if signal.maximum is not None else math.inf
+    return float(min(max(0.0, lo), hi))
+
+
+class _CommandMessage:
+    __slots__ = ("active", "alive", "grid", "message", "role", "values")
+
+    def __init__(self, message: Any, role: str, alive: str | None) -> None:
+        from auxhil.bus.codec import AliveCounter, CycleGrid
+
+        self.message = message
+        self.role = role
+        self.values: dict[str, float] = {s.name: _start_value(s) for s in message.signals}
+        self.alive = AliveCounter(alive, message.get_signal_by_name(alive)) if alive else None
+        self.grid = CycleGrid((message.cycle_time or 10) / 1000.0)
+        self.active = False
+
+
+class EcuHandle:
+    """The ECU side of a :class:`SimHarness`, on the same virtual bus.
+
+    :meth:`set` takes plant input names (``engine_speed_rpm``, through the
+    mapping, unit conversion included) or the database's own signal names
+    (``EngineSpeed``).  From the first :meth:`set` on, a message is sent at
+    its ``GenMsgCycleTime`` with its alive counter incremented per frame, as
+    a real ECU does, until :meth:`silence` stops it (then the simulator's
+    receive timeout takes over).  Frames the simulator sends are decoded into
+    :attr:`values`, by database signal name and by plant output name.
+    """
+
+    #: the handle never ends (the daemon polls it like its built-in emulator)
+    duration_s = math.inf
+
+    def __init__(self, codec: Codec) -> None:
+        from auxhil.bus.codec import frame_ns_of
+
+        self.codec = codec
+        params = codec.params
+        self._frame_ns = frame_ns_of(0.0016)
+        self._frame_s = 0.0016
+        self._by_message: dict[str, _CommandMessage] = {}
+        #: plant input name -> (command message, signal, factor)
+        self._inputs: dict[str, tuple[_CommandMessage, str, float]] = {}
+        #: database signal name -> command message
+        self._signals: dict[str, _CommandMessage] = {}
+        for name, imap in params.inputs.items():
+            cm = self._by_message.get(imap.message)
+            if cm is None:
+                cm = _CommandMessage(codec.databases[imap.message], imap.bus, imap.alive)
+                self._by_message[imap.message] = cm
+                for sig in cm.message.signals:
+                    self._signals.setdefault(sig.name, cm)
+            self._inputs[name] = (cm, imap.signal, imap.factor)
+        #: (frame id << 1 | extended) -> (cantools message, {signal: plant output}, {signal: factor})
+        self._rx: dict[int, tuple[Any, dict[str, str], dict[str, float]]] = {}
+        for msg_name, omap in params.outputs.items():
+            message = codec.databases[msg_name]
+            key = (message.frame_id << 1) | (1 if message.is_extended_frame else 0)
+            self._rx[key] = (message, dict(omap.signals), dict(omap.factors))
+        for extra in (params.status, params.diagnostics):  # heartbeat and diagnostics: by signal name
+            if extra is not None:
+                message = codec.databases[extra.message]
+                key = (message.frame_id << 1) | (1 if message.is_extended_frame else 0)
+                self._rx[key] = (message, {}, {})
+        #: latest decoded values of the simulator's frames: database signal and plant output names
+        self.values: dict[str, float] = {}
+        #: simulator frames received, by message name
+        self.received: dict[str, int] = {}
+
+    # -- sending -----------------------------------------------------------
+
+    def set(self, values: Mapping[str, float] | None = None, **kw: float) -> None:
+        """Set command values by plant input or database signal name; their messages start (or keep) cycling."""
+        items = dict(values or {})
+        items.update(kw)
+        unknown = [n for n in items if n not in self._inputs and n not in self._signals]
+        if unknown:
+            known = sorted(set(self._inputs) | set(self._signals))
+            raise KeyError(f"expected plant input or command signal names ({', '.join(known)}), but got {unknown}")
+        for name, value in items.items():
+            if name in self._inputs:
+                cm, signal, factor = self._inputs[name]
+                cm.values[signal] = float(value) / factor
+            else:
+                cm = self._signals[name]
+                cm.values[name] = float(value)
+            cm.active = True
+
+    def silence(self, *names: str) -> None:
+        """Stop sending the messages that carry ``names`` (all when none given)."""
+        if not names:
+            for cm in self._by_message.values():
+                cm.active = False
+            return
+        for name in names:
+            cm = self._inputs[name][0] if name in self._inputs else self._signals[name]
+            cm.active = False
+
+    def frames_due(self, tick: int, frame_s: float) -> list[tuple[str, can.Message]]:
+        """Called by the daemon between frames: the command frames due at ``tick``."""
+        from auxhil.bus.codec import encode_checked, frame_ns_of, make_frame
+
+        if frame_s != self._frame_s:
+            self._frame_s = frame_s
+            self._frame_ns = frame_ns_of(frame_s)
+        out = []
+        for cm in self._by_message.values():
+            if not cm.active or not cm.grid.due(tick, self._frame_ns):
+                continue
+            if cm.alive is not None:
+                cm.values[cm.alive.name] = cm.alive.next()
+            data = encode_checked(cm.message, cm.values)
+            out.append((cm.role, make_frame(cm.message, data, tick * frame_s)))
+        return out
+
+    # -- receiving ---------------------------------------------------------
+
+    def feed(self, msg: can.Message, now_s: float, role: str) -> None:
+        """Called by the daemon between frames with each frame the simulator sent."""
+        entry = self._rx.get((msg.arbitration_id << 1) | (1 if msg.is_extended_id else 0))
+        if entry is None or msg.is_error_frame or msg.is_remote_frame:
+            return
+        message, outputs, factors = entry
+        decoded = message.decode(bytes(msg.data), decode_choices=False)
+        for signal, value in decoded.items():
+            v = float(value)
+            self.values[signal] = v
+            out = outputs.get(signal)
+            if out is not None:
+                self.values[out] = v * factors.get(signal, 1.0)
+        self.received[message.name] = self.received.get(message.name, 0) + 1
+
+
+class SimHarness:
+    """The simulator in-process on a private virtual channel, stepped on a fake clock."""
+
+    def __init__(self, config: Config | None = None, overrides: Mapping[str, Any] | None = None) -> None:
+        from auxhil.bus.codec import Codec
+        from auxhil.config import load_config
+        from auxhil.plant.plant import build_plant
+        from auxhil.runtime.clock import FakeClock
+        from auxhil.runtime.daemon import Daemon
+        from auxhil.runtime.notify import Notifier
+
+        channel = f"auxhil-test-{os.getpid()}-{next(_channels)}"
+        bus_overrides: dict[str, Any] = {"bus.interface": "virtual", "bus.channel": channel}
+        base = config if config is not None else load_config()
+        if base.raw.get("bus", {}).get("lin_interface") is not None:
+            bus_overrides.update({"bus.lin_interface": "virtual", "bus.lin_channel": channel + "-lin"})
+        self.config = base.with_overrides({**dict(overrides or {}), **bus_overrides})
+        self.clock = FakeClock()
+        output_names = build_plant(self.config, "hil").output_names
+        #: the ECU side: send by signal name, read the simulator's frames
+        self.ecu = EcuHandle(Codec.from_config(self.config, output_names))
+        self.daemon: Daemon = Daemon(
+            self.config, clock=self.clock, ecu=self.ecu, notifier=Notifier({}), status_stream=None
+        )
+        self.frame_s = self.config.runtime.frame_s
+        self.daemon.start()
+
+    @property
+    def time_s(self) -> float:
+        """Simulated time of the next frame, s."""
+        return self.daemon.loop.tick * self.frame_s
+
+    @property
+    def outputs(self) -> dict[str, float]:
+        """The plant's outputs of the latest frame (before encoding)."""
+        return self.daemon.outputs
+
+    @property
+    def codec(self) -> Codec:
+        """The simulator's codec (timeouts, counters)."""
+        return self.daemon.codec
+
+    def step(self, frames: int = 1) -> None:
+        """Run ``frames`` frames of simulated time."""
+        self.daemon.step_frames(frames)
+
+    def run_for(self, seconds: float) -> None:
+        """Run ``seconds`` of simulated time (rounded to whole frames)."""
+        self.step(max(0, round(seconds / self.frame_s)))
+
+    def wait_until(self, name: str, condition: Callable[[float], bool], timeout_s: float = 10.0) -> float:
+        """Step until the simulator's frame signal ``name`` (as the ECU decodes it) satisfies ``condition``.
+
+        ``name`` is a plant output or a database signal name.  Returns the
+        value; fails the test after ``timeout_s`` of simulated time.
+        """
+        end = self.time_s + timeout_s
+        values = self.ecu.values
+        while self.time_s < end:
+            self.step(1)
+            v = values.get(name)
+            if v is not None and condition(v):
+                return v
+        pytest.fail(
+            f"{name} did not satisfy the condition within {timeout_s} s of simulated time "
+            f"(last value {values.get(name)!r} at t={self.time_s:.3f} s)"
+        )
+
+    def close(self) -> None:
+        self.daemon.close()
+
+    def __enter__(self) -> SimHarness:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+@pytest.fixture
+def auxhil_sim_factory() -> Iterator[Callable[..., SimHarness]]:
+    """``factory(config=None, overrides=None) -> SimHarness``; every harness is closed afterwards."""
+    made: list[SimHarness] = []
+
+    def factory(config: Config | None = None, overrides: Mapping[str, Any] | None = None) -> SimHarness:
+        h = SimHarness(config, overrides)
+        made.append(h)
+        return h
+
+    yield factory
+    for h in made:
+        h.close()
+
+
+@pytest.fixture
+def auxhil_sim(auxhil_sim_factory: Callable[..., SimHarness]) -> SimHarness:
+    """A :class:`SimHarness` on the shipped parameter file."""
+    return auxhil_sim_factory()

@@ -58,6 +58,45 @@ bus:
   reopen_backoff_s: 0.1    # s; estimate: first reopen after 0.1 s
   reopen_backoff_max_s: 5.0  # s; estimate: back off to at most one attempt per 5 s
 
+# Which frame signal feeds which plant input, and which output feeds which signal (docs/bus.md).
+# Point `databases` at your own ECU's database (DBC, KCD, SYM, ARXML: anything cantools reads)
+# and rename messages/signals below; every name is checked at start-up (`auxhil check CONFIG`).
+mapping:
+  databases: [../dbc/auxhil.dbc, ../dbc/auxhil_lin.dbc]   # paths relative to this file; LIN frames in their own file
+  timeout_cycles: 3.0   # cycle times; estimate: three missed frames = the sender is gone (one lost frame is not)
+  # plant input: message, signal, bus (main | lin), factor (plant = factor x signal), timeout_s (s; null =
+  # timeout_cycles x cycle time), alive (counter signal; null = none), fallback (plant unit; null = inputs section)
+  inputs:   # plant inputs not named here keep their inputs-section values
+    engine_speed_rpm: {message: ECU_EngineData, signal: EngineSpeed, bus: main, factor: 1.0, timeout_s: null, alive: EngineData_Alive, fallback: null}       # rpm; dbc/auxhil.dbc 0x100
+    engine_torque_nm: {message: ECU_EngineData, signal: EngineTorque, bus: main, factor: 1.0, timeout_s: null, alive: EngineData_Alive, fallback: null}      # Nm
+    electrical_load_w: {message: OP_Inputs, signal: ElectricalLoad, bus: main, factor: 1.0, timeout_s: null, alive: OpInputs_Alive, fallback: null}         # W; 0x130
+    alternator_setpoint_v: {message: LIN_AltControl, signal: AltTargetVoltage, bus: lin, factor: 1.0, timeout_s: null, alive: AltControl_Alive, fallback: null}  # V; dbc/auxhil_lin.dbc, LIN id 0x29
+    alternator_lrc_s: {message: LIN_AltControl, signal: AltLrcRamp, bus: lin, factor: 1.0, timeout_s: null, alive: AltControl_Alive, fallback: null}         # s
+    alternator_exc_limit_a: {message: LIN_AltControl, signal: AltExcLimit, bus: lin, factor: 1.0, timeout_s: null, alive: AltControl_Alive, fallback: null}  # A
+    ac_clutch: {message: ECU_AcCommand, signal: AcClutch, bus: main, factor: 1.0, timeout_s: null, alive: AcCommand_Alive, fallback: null}                   # 0/1; 0x110
+    ac_duty: {message: ECU_AcCommand, signal: AcValveDuty, bus: main, factor: 1.0, timeout_s: null, alive: AcCommand_Alive, fallback: null}                  # 0..1
+    ac_cooling_demand: {message: ECU_AcCommand, signal: AcCoolingDemand, bus: main, factor: 1.0, timeout_s: null, alive: AcCommand_Alive, fallback: null}    # 0..1
+    ac_torque_limit_nm: {message: ECU_AcCommand, signal: AcTorqueLimit, bus: main, factor: 1.0, timeout_s: null, alive: AcCommand_Alive, fallback: null}     # Nm; raw maximum = no limit
+    pump_valve_duty: {message: ECU_PumpCommand, signal: PumpValveDuty, bus: main, factor: 1.0, timeout_s: null, alive: PumpCommand_Alive, fallback: null}    # 0..1; 0x120
+    steering_torque_nm: {message: OP_Inputs, signal: SteeringTorque, bus: main, factor: 1.0, timeout_s: null, alive: OpInputs_Alive, fallback: null}         # Nm
+  # simulator message: bus, alive (counter signal), signals (DBC signal: plant output), factors (signal: factor; absent = 1)
+  outputs:   # a canonical output the plant lacks (device not built) sends the signal's initial value
+    SIM_Engine: {bus: main, alive: Engine_Alive, signals: {EngineSpeedSim: engine_speed_rpm}, factors: {}}   # 0x200, rpm
+    SIM_Torques: {bus: main, alive: Torques_Alive, signals: {AcTorque: ac_torque_nm, AltTorque: alt_torque_nm, PumpTorque: pump_torque_nm, CrankLoadTorque: crank_load_torque_nm}, factors: {}}   # 0x201, Nm
+    SIM_Electrical: {bus: main, alive: Electrical_Alive, signals: {AltCurrent: alt_current_a, BatteryVoltage: battery_voltage_v, BatteryCurrent: battery_current_a, BatterySoc: battery_soc}, factors: {}}   # 0x210, A V A -
+    SIM_Alternator: {bus: main, alive: Alternator_Alive, signals: {AltExcCurrent: alt_exc_current_a, AltDuty: alt_duty, AltFlagElectrical: alt_flag_electrical, AltFlagMechanical: alt_flag_mechanical, AltFlagLinTimeout: alt_flag_lin_timeout, AltFlagExcLimit: alt_flag_exc_limit}, factors: {}}   # 0x211, A - and 0/1 flags
+    SIM_Compressor: {bus: main, alive: Compressor_Alive, signals: {AcSwashAngle: ac_swash_angle_deg, AcMassFlow: ac_mass_flow_kg_s, AcFluidPower: ac_fluid_power_w}, factors: {}}   # 0x220, deg kg/s W
+    SIM_Pump: {bus: main, alive: Pump_Alive, signals: {PumpPressure: pump_pressure_bar, PumpFlow: pump_flow_l_min}, factors: {}}   # 0x230, bar L/min
+    LIN_AltStatus: {bus: lin, alive: AltStatus_Alive, signals: {AltDutyLin: alt_duty, AltExcCurrentLin: alt_exc_current_a, AltStatFlagElectrical: alt_flag_electrical, AltStatFlagMechanical: alt_flag_mechanical, AltStatFlagLinTimeout: alt_flag_lin_timeout, AltStatFlagExcLimit: alt_flag_exc_limit}, factors: {}}   # LIN id 0x11, - A and 0/1 flags
+  status: {message: SIM_Status, bus: main, alive: Status_Alive, overruns: OverrunCount, worst_compute_us: WorstComputeTime, fault_flags: FaultFlags, timeout_flags: TimeoutFlags}   # heartbeat 0x2F0; null = none
+  diagnostics: {message: SIM_Diagnostics, bus: main, alive: Diag_Alive, flags: DiagFlags, malformed: MalformedCount, remote: RemoteCount, error_frames: ErrorFrameCount, fd_frames: FdFrameCount, unknown_ids: UnknownIdCount, value_faults: ValueFaultCount, bus_errors: BusErrorCount}   # issue 7 counters 0x2F1; null = none
+  # plant output: measured signal in a recorded log, for `auxhil validate` (message, signal, bus, factor)
+  measured:   # a vehicle data logger's frames (dbc/auxhil.dbc VEH_Measurements, 0x300)
+    alt_current_a: {message: VEH_Measurements, signal: MeasAltCurrent, bus: main, factor: 1.0}   # A
+    battery_voltage_v: {message: VEH_Measurements, signal: MeasBatteryVoltage, bus: main, factor: 1.0}   # V
+    crank_load_torque_nm: {message: VEH_Measurements, signal: MeasCrankLoadTorque, bus: main, factor: 1.0}   # Nm
+    pump_pressure_bar: {message: VEH_Measurements, signal: MeasPumpPressure, bus: main, factor: 1.0}   # bar
+
 # Hydraulic power steering vane pump (thesis 2.3, 4.3; docs/pump.md).  The thesis
 # gives no numbers ("estimated from pictures", 6.1.3): the geometry below is a
 # typical ~10 cm3/rev HPAS pump; pressures gauge (over the vented reservoir).
@@ -90,3 +129,97 @@ pump:
   inertia_kg_m2: 1.2e-3          # kg m2 rotor + vanes + pulley; estimate: 0.5 kg pulley of 130 mm dominates
   pressure_model: ode            # ode | profile; mil seal pressure from (4.57) or the prescribed profile (4.58)
   mil_max_angle_step_deg: 1.0    # deg; estimate: 36 substeps per vane pitch resolve the ripple's first harmonics
+
+# AC swash-plate compressor (thesis 2.1, 4.1, 5.2.1; docs/compressor.md).
+compressor:
+  cylinders: 7                     # -; Sanden SD7V16 class variable compressor: 7 pistons (thesis 2.1.2: 2 to 7)
+  bore_m: 0.0295                   # m; estimate: gives 162 cm^3/rev with the values below, the SD7V16 class (~161 cm^3)
+  pitch_radius_m: 0.038            # m; estimate: piston circle of a 120 mm body compressor
+  max_swash_angle_deg: 24.0        # deg; estimate: 35 mm stroke at r = 38 mm (typical 20-26 deg)
+  clearance_volume_m3: 7.0e-7      # m^3; estimate: 3 % of the 23 cm^3 swept per cylinder (2-5 % typical), DESIGN note 4
+  pivot: fixed_tdc                 # fixed_tdc | centre; the hinge of a variable compressor keeps TDC at the valve plate; centre = thesis (4.7)
+  piston_mass_kg: 0.08             # kg; estimate: aluminium piston with two slippers
+  friction_coefficient: 0.02       # -; estimate: lubricated slipper on the swash plate (mixed lubrication 0.01-0.05), DESIGN note 3
+  suction_pressure_pa: 300000.0      # Pa abs; R134a saturated at about 1 C evaporating (thesis 4.1.2 range 0.2-2.4 MPa)
+  discharge_pressure_pa: 1700000.0    # Pa abs; R134a saturated at about 60 C condensing (CoolProp), a hot-day high side
+  crankcase_pressure_pa: 300000.0    # Pa abs; GM V7 description: at full demand the valve leaves no crankcase-suction difference
+  refrigerant: R134a               # name in refrigerants below
+  refrigerants:
+    R134a: {gamma: 0.9695, C: 22088.0}    # -, Pa (m^3/kg)^gamma; thesis 4.1.2 (auxhil refrigerant-fit R134a gives 0.9657, 22583)
+    R1234yf: {gamma: 0.9455, C: 21240.0}  # -, Pa (m^3/kg)^gamma; fitted: auxhil refrigerant-fit R1234yf --pmin-kpa 200 --pmax-kpa 2400
+  control: external                # external | internal; thesis 2.1.2 / 4.1.5
+  duty_points: [0.0, 0.2, 0.8, 1.0]       # 0..1; estimate: ECV characteristics act between ~20 % and ~80 % PWM duty
+  stroke_points: [0.03, 0.03, 1.0, 1.0]   # 0..1 of tan(alpha_max); estimate: 3 % minimum stroke keeps oil moving
+  swash_time_constant_s: 0.5       # s; estimate: crankcase pressure settles in about a second (thesis 4.1.5: first order)
+  controller_kp: 0.3               # stroke per unit fluid-power error (share of max); estimate: damping 0.55-0.65 with the lag above
+  controller_ki_per_s: 2.0         # 1/s; estimate: closed loop settles in 2-3 s from idle to 3000 rpm (docs/compressor.md)
+  control_reference_speed_rpm: 1200.0     # rpm at the shaft; estimate: full demand needs full stroke at idle (800 rpm x 1.5)
+  clutch_engage_s: 0.05            # s; estimate: coil current and armature pull-in of an AC clutch, 30-80 ms
+  clutch_torque_capacity_nm: 50.0  # Nm; estimate: static torque of a car AC clutch (40-60 Nm)
+  shaft_inertia_kg_m2: 0.0013      # kg m^2; estimate: armature plate 0.5 kg at 55 mm plus shaft and swash plate
+  pulley_inertia_kg_m2: 0.003      # kg m^2; estimate: 1.2 kg clutch rotor pulley of 120 mm
+  mil_max_step_s: 2.0e-5           # s; estimate: 0.63 deg per step at the 5250 rpm top speed of thesis 5.2.1
+  hil_friction_points: 2           # -; Gauss-Legendre points per frame for the averaged friction
+  torque_table_points: 41          # -; stroke grid of the mean-torque table of the torque limit
+  torque_table_max_speed_rpm: 12000.0     # rpm; 8000 rpm crank x 1.5
+
+# Claw-pole alternator (14 V, ~150 A, 12 poles), thesis 4.2 with DESIGN notes 6-7.
+# The machine, its diode bridge and the DC-link capacitor; see docs/alternator.md.
+alternator:
+  poles: 12                              # -; thesis 5.2.2: typically 12 poles
+  stator_resistance_ohm: 0.02            # ohm per phase; estimate: 15-30 mOhm (hot) for 14 V 100-150 A claw-pole stators
+  stator_leakage_inductance_h: 1.0e-5    # H; estimate: with L_ms gives L = L_ls + 3/2 L_ms = 70 uH, ~150 A at 6000 rotor rpm
+  stator_magnetizing_inductance_h: 4.0e-5  # H; estimate: see stator_leakage_inductance_h
+  rotor_resistance_ohm: 2.0              # ohm; estimate: 1.8-2.8 ohm field windings, ~7 A at 14 V (inputs.alternator_exc_limit_a 7.5 A)
+  rotor_leakage_inductance_h: 0.05       # H; estimate: L_r = 0.25 H, field time constant L_r/R_r = 125 ms (typ. 0.1-0.2 s)
+  rotor_magnetizing_inductance_h: 0.2    # H; estimate: see rotor_leakage_inductance_h
+  coupling_coefficient: 0.62             # -; estimate: L_sr = k sqrt(L_mr L_ms) = 1.75 mH, cut-in ~1200 rotor rpm at full field
+  diode_forward_drop_v: 0.8              # V; data sheet: automotive press-fit rectifier diodes ~0.8-1.0 V at rated current
+  freewheel_diode_drop_v: 0.7            # V; estimate: silicon freewheeling diode in the regulator
+  dc_link_capacitance_f: 1.0e-3          # F; estimate: suppression capacitor plus ECU input capacitance on B+ (thesis 4.2.3 further work)
+  friction_torque_nm: 0.1                # Nm; estimate: bearings and brushes, ~60 W at 6000 rotor rpm
+  friction_smoothing_rad_s: 1.0          # rad/s; estimate: friction builds up over the first rad/s (no jump at standstill)
+  windage_coefficient_nm_s2: 6.0e-7      # Nm s^2/rad^2; estimate: fan windage ~150 W at 6000 rotor rpm
+  inertia_kg_m2: 0.0025                  # kg m^2; estimate: claw-pole rotor, fan and pulley of a 150 A machine
+  mil_max_step_s: 1.6e-4                 # s; thesis 5.2.2: 0.15 ms for 1 rad at 6600 rad/s; 10 substeps per 1.6 ms frame
+  hil_map_points_a: 40                   # -; estimate: bridge map points along a = omega psi / V' (within 1% of mil, tests)
+  hil_map_points_b: 7                    # -; estimate: bridge map points along b = R / (omega L)
+  hil_map_steps_per_period: 120          # -; estimate: 3 deg steps with in-step diode events: within 0.3% of converged
+  hil_map_min_dc_voltage_v: 8.0          # V; estimate: lowest B+ voltage (plus diode drops) the map spans
+
+# The LIN regulator (thesis 2.2.4, 5.2.2); LIN semantics in docs/alternator.md.
+regulator:
+  pwm_frequency_hz: 400.0                # Hz; thesis 5.2.2: 400 Hz excitation PWM
+  proportional_gain_per_v: 0.5           # duty/V; estimate: tuned for ~0.3 s settling without overshoot at the field's 125 ms lag
+  integral_gain_per_v_s: 4.0             # duty/(V s); estimate: see proportional_gain_per_v
+  voltage_filter_s: 0.0025               # s; estimate: one PWM period, removes the six-pulse ripple
+  setpoint_min_v: 10.6                   # V; LIN alternator regulators: set point range 10.6-16.0 V (DESIGN.md)
+  setpoint_max_v: 16.0                   # V; see setpoint_min_v
+  setpoint_step_v: 0.1                   # V; LIN alternator regulators: 0.1 V resolution
+  default_setpoint_v: 13.5               # V; estimate: typical fallback regulation voltage after a LIN timeout
+  default_lrc_s: 0.0                     # s; estimate: LRC off in fallback mode
+  default_exc_limit_a: 8.0               # A; estimate: no excitation limit below the field's own 16 V / R_r
+  lin_timeout_s: 3.0                     # s; estimate: a few seconds without master frames, typical of LIN regulators
+  lrc_cutoff_rotor_rpm: 3000.0           # rpm; estimate: LRC matters around idle (1000 crank rpm x 3); frame 0x29 may set it
+  exc_limit_gain_per_a: 0.2              # duty/A; estimate: pulls the duty down when the field overshoots its limit
+  preexcitation_duty: 0.2                # -; estimate: pre-excitation duty at standstill, limits the battery drain
+  mechanical_flag_rotor_rpm: 500.0       # rpm; estimate: below this the regulator sees no phase signal (belt / standstill)
+  electrical_flag_margin_v: 0.3          # V; estimate: voltage this far below the set point ...
+  electrical_flag_delay_s: 0.5           # s; ... for this long with full duty raises the electrical flag
+
+# 12 V lead-acid battery (thesis 2.2, 5.2.2: stepped slower than the frame).
+battery:
+  capacity_ah: 70.0                      # Ah; estimate: mid-size car starter battery
+  initial_soc: 0.9                       # -; estimate: a healthy battery
+  initial_polarization_v: 0.0            # V; estimate: rested battery
+  ocv_soc: [0.0, 0.25, 0.5, 0.75, 1.0]   # -; data sheet: lead-acid rest voltage over state of charge
+  ocv_v: [11.8, 12.0, 12.2, 12.45, 12.7] # V; data sheet: 11.8 V empty ... 12.7 V full at 25 C
+  series_resistance_ohm: 0.006           # ohm; data sheet: ~5-8 mOhm internal resistance of a 70 Ah battery
+  polarization_charge_ohm: 0.15          # ohm; estimate: charge acceptance ~10 A at 14.3 V and 90% SOC
+  polarization_discharge_ohm: 0.01       # ohm; estimate: small discharge polarisation
+  polarization_time_constant_s: 10.0     # s; estimate: diffusion time constant of the RC pair
+  step_s: 0.016                          # s; estimate: 10 frames, thesis 5.2.2 (battery at a slower rate)
+
+# Electrical consumers (constant power from electrical_load_w).
+loads:
+  voltage_floor_v: 9.0                   # V; estimate: below it the consumers act as a resistance (no division by zero)

@@ -36,9 +36,9 @@ from __future__ import annotations
 
 import logging
 import math
-import time
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from math import isfinite
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -47,7 +47,7 @@ import cantools
 
 from auxhil.bus.mapping import ROLES, MappingParams
 from auxhil.errors import CodecError, ConfigError
-from auxhil.signals import INPUTS
+from auxhil.signals import INPUTS, OUTPUTS
 
 if TYPE_CHECKING:
     from auxhil.config import Config
@@ -187,6 +187,77 @@ def make_frame(message: Any, data: bytes, timestamp: float, channel: Any = None)
     )
 
 
+class FrameLayout:
+    """Bit positions of some signals of a cantools message, to pack and unpack them fast.
+
+    Derived at start-up from the database (start bit, length, byte order,
+    sign, scale, offset: the DBC stays the only source of the layout); it does
+    what cantools' ``decode``/``encode`` do for plain integer signals, minus
+    their per-call overhead.  Messages with float signals, multiplexers or
+    containers use cantools itself (:attr:`fast` is False).
+    """
+
+    __slots__ = ("fast", "fields", "length", "message", "names", "signals")
+
+    def __init__(self, message: Any, names: Sequence[str]) -> None:
+        self.message = message
+        self.length = int(message.length)
+        self.names: tuple[str, ...] = tuple(names)
+        self.signals = [message.get_signal_by_name(n) for n in self.names]
+        self.fast = not (
+            message.is_container
+            or any(s.is_multiplexer or s.multiplexer_ids for s in message.signals)
+            or any(s.is_float for s in self.signals)
+        )
+        total = 8 * self.length
+        fields = []
+        for sig in self.signals:
+            length = int(sig.length)
+            if sig.byte_order == "little_endian":
+                big, shift = False, int(sig.start)
+            else:
+                msb = 8 * (sig.start // 8) + (7 - (sig.start % 8))  # cantools' network bit number
+                big, shift = True, total - (msb + length)
+            if shift < 0 or (not big and shift + length > total):
+                self.fast = False
+            fields.append(
+                (big, shift, (1 << length) - 1, (1 << (length - 1)) if sig.is_signed else 0, 1 << length,
+                 float(sig.scale), float(sig.offset), sig.conversion.numeric_scaled_to_raw)
+            )
+        self.fields = fields
+
+    def unpack(self, data: bytes | bytearray) -> list[float]:
+        """The physical values of :attr:`names` in ``data`` (``len(data)`` must be the message's)."""
+        if not self.fast:
+            decoded = self.message.decode(data, False, True)
+            return [float(decoded[n]) for n in self.names]
+        lit = int.from_bytes(data, "little")
+        big_int = int.from_bytes(data, "big")
+        out = []
+        for big, shift, mask, sign, span, scale, offset, _ in self.fields:
+            raw = ((big_int if big else lit) >> shift) & mask
+            if raw & sign:
+                raw -= span
+            out.append(raw * scale + offset)
+        return out
+
+    def pack(self, values: Sequence[float]) -> bytes:
+        """A frame with :attr:`names` (every signal of the message) set to ``values``."""
+        if not self.fast:
+            data: bytes = self.message.encode(dict(zip(self.names, values)), scaling=True, padding=False, strict=False)
+            return data
+        lit = 0
+        big_int = 0
+        for (big, shift, mask, _, _, _, _, to_raw), v in zip(self.fields, values):
+            raw = to_raw(v) & mask
+            if big:
+                big_int |= raw << shift
+            else:
+                lit |= raw << shift
+        n = self.length
+        return (big_int | int.from_bytes(lit.to_bytes(n, "little"), "big")).to_bytes(n, "big")
+
+
 class CycleGrid:
     """When a cyclic message is due: at the first tick at or after each multiple of its cycle.
 
@@ -238,8 +309,8 @@ class AliveCounter:
 class _InputSlot:
     __slots__ = (
         "bit",
-        "fallback",
         "factor",
+        "fallback",
         "has_value",
         "hi",
         "hold",
@@ -271,7 +342,7 @@ class _InputSlot:
 
 
 class _RxMessage:
-    __slots__ = ("alive", "fresh_s", "is_fd", "last_alive", "length", "message", "role", "slots")
+    __slots__ = ("alive", "fresh_s", "is_fd", "last_alive", "layout", "length", "message", "role", "slots")
 
     def __init__(self, message: Any, role: str, alive: str | None) -> None:
         self.message = message
@@ -282,38 +353,64 @@ class _RxMessage:
         self.slots: list[_InputSlot] = []
         self.last_alive: float | None = None
         self.fresh_s: float | None = None
+        self.layout: FrameLayout | None = None
+
+    def compile(self) -> None:
+        """Fix the layout: the alive counter (if any) first, then the slots' signals."""
+        names = ([self.alive] if self.alive else []) + [s.signal for s in self.slots]
+        self.layout = FrameLayout(self.message, names)
 
 
 class _TxSlot:
-    __slots__ = ("factor", "hi", "last", "lo", "output", "signal")
+    __slots__ = ("factor", "hi", "last", "lo", "output", "pos", "signal")
 
-    def __init__(self, signal: str, output: str, factor: float, lo: float, hi: float, last: float) -> None:
+    def __init__(self, signal: str, output: str, factor: float, lo: float, hi: float, pos: int) -> None:
         self.signal = signal
         self.output = output
         self.factor = factor
         self.lo = lo
         self.hi = hi
-        self.last = last
+        self.pos = pos
+        #: last value sent, the replacement for a non-finite one
+        self.last = min(max(0.0, lo), hi)
 
 
 class TxMessage:
     """One cyclic message a side sends: static values, slots, alive counter, cycle grid."""
 
-    __slots__ = ("alive", "grid", "kind", "message", "role", "slots", "static")
+    __slots__ = ("alive", "alive_pos", "base", "grid", "kind", "layout", "message", "role", "slots", "static")
 
     def __init__(self, message: Any, role: str, alive: str | None, kind: str) -> None:
         self.message = message
         self.role = role
         self.kind = kind
         self.grid = CycleGrid((message.cycle_time or 0) / 1000.0)
+        names = [sig.name for sig in message.signals]
+        self.layout = FrameLayout(message, names)
         self.alive = AliveCounter(alive, message.get_signal_by_name(alive)) if alive else None
-        self.static: dict[str, float] = {s.name: _static_value(s) for s in message.signals}
+        self.alive_pos = names.index(alive) if alive else -1
+        self.static: dict[str, float] = {sig.name: _static_value(sig) for sig in message.signals}
+        #: every signal's value in layout order before the slots are filled
+        self.base: list[float] = [self.static[n] for n in names]
         self.slots: list[_TxSlot] = []
 
     def add(self, signal: str, output: str, factor: float = 1.0) -> None:
         sig = self.message.get_signal_by_name(signal)
         lo, hi = signal_limits(sig)
-        self.slots.append(_TxSlot(signal, output, factor, lo, hi, min(max(0.0, lo), hi)))
+        self.slots.append(_TxSlot(signal, output, factor, lo, hi, self.layout.names.index(signal)))
+
+    def encode(self, values: list[float]) -> bytes:
+        """``values`` (layout order, alive counter filled in here) as frame data; non-finite -> CodecError."""
+        if self.alive is not None:
+            values[self.alive_pos] = self.alive.next()
+        for v in values:
+            if not isfinite(v):
+                names = [n for n, x in zip(self.layout.names, values) if not isfinite(x)]
+                raise CodecError(f"{self.message.name}: expected finite values, but got {names} non-finite")
+        try:
+            return self.layout.pack(values)
+        except (ValueError, OverflowError, TypeError) as err:
+            raise CodecError(f"{self.message.name}: cannot encode {values!r}: {err}") from err
 
 
 @dataclass(frozen=True)
@@ -352,7 +449,7 @@ class _Databases:
                 problems.append(f"{key}: expected a database file, but got {str(path)!r}, which does not exist")
                 continue
             try:
-                db = cantools.database.load_file(str(path))
+                db = _load_database(path)
             except Exception as err:  # cantools raises many kinds on a bad file
                 problems.append(f"{key}: expected a database file cantools reads, but got {str(path)!r}: {err}")
                 continue
@@ -382,6 +479,22 @@ class _Databases:
             problems.append(f"{key}: expected a signal of {message.name}{near}, but got {name!r}")
             return False
         return True
+
+
+_DB_CACHE: dict[tuple[str, int, int], Any] = {}
+
+
+def _load_database(path: Path) -> Any:
+    """``cantools.database.load_file``, cached while the file's size and mtime stay the same."""
+    st = path.stat()
+    key = (str(path.resolve()), st.st_mtime_ns, st.st_size)
+    db = _DB_CACHE.get(key)
+    if db is None:
+        db = cantools.database.load_file(str(path))
+        if len(_DB_CACHE) > 16:
+            _DB_CACHE.clear()
+        _DB_CACHE[key] = db
+    return db
 
 
 def _near(name: str, candidates: Iterable[str]) -> str:
@@ -496,10 +609,14 @@ class Codec:
         self._slots = slots
         self.input_names: tuple[str, ...] = tuple(s.name for s in slots)
         self._lin_rx: _RxMessage | None = next((s.rx for s in slots if s.name == LIN_SETPOINT_INPUT), None)
+        for rx in rx_by_name.values():
+            rx.compile()
         self.command_messages: tuple[_RxMessage, ...] = tuple(rx_by_name.values())
 
         # outputs
         self._tx: list[TxMessage] = []
+        #: canonical outputs the mapping names but the plant lacks (their signals send static values)
+        self.absent_outputs: list[str] = []
         for mname, omap in params.outputs.items():
             key = f"mapping.outputs.{mname}"
             msg = dbs.message(mname, key, problems)
@@ -514,7 +631,7 @@ class Codec:
             for sname, oname in omap.signals.items():
                 if not dbs.signal(msg, sname, f"{key}.signals.{sname}", problems):
                     ok = False
-                if oname not in outputs:
+                if oname not in outputs and oname not in OUTPUTS:
                     near = _near(oname, outputs)
                     problems.append(f"{key}.signals.{sname}: expected a plant output name{near}, but got {oname!r}")
                     ok = False
@@ -522,7 +639,10 @@ class Codec:
                 continue
             tx = TxMessage(msg, omap.bus, omap.alive, "outputs")
             for sname, oname in omap.signals.items():
-                tx.add(sname, oname, omap.factors.get(sname, 1.0))
+                if oname in outputs:
+                    tx.add(sname, oname, omap.factors.get(sname, 1.0))
+                else:  # a canonical output of a device this plant does not have: its static value
+                    self.absent_outputs.append(oname)
             self._tx.append(tx)
 
         # status and diagnostics
@@ -559,7 +679,7 @@ class Codec:
         measured: list[MeasuredSignal] = []
         for oname, mmap in params.measured.items():
             key = f"mapping.measured.{oname}"
-            if oname not in outputs:
+            if oname not in outputs and oname not in OUTPUTS:
                 problems.append(f"{key}: expected a plant output name{_near(oname, outputs)}, but got {oname!r}")
             msg = dbs.message(mmap.message, f"{key}.message", problems)
             if msg is None:
@@ -575,9 +695,12 @@ class Codec:
         roles = {rx.role for rx in rx_by_name.values()} | {tx.role for tx in self._tx}
         self.roles: tuple[str, ...] = tuple(r for r in ROLES if r in roles)
         self._tx_by_role: dict[str, list[TxMessage]] = {r: [t for t in self._tx if t.role == r] for r in ROLES}
-        self.timeout_flags = 0
+        #: bit i set = i-th mapped input timed out (:attr:`input_names` order)
+        self.timeout_flags: int = sum(s.bit for s in slots)
+        #: names of the inputs timed out at the last :meth:`inputs` call
         self.timed_out: frozenset[str] = frozenset(s.name for s in slots)
-        self.timeout_flags = sum(s.bit for s in slots)
+        if self.absent_outputs:
+            LOG.info("outputs the plant does not have, sent as static values: %s", ", ".join(self.absent_outputs))
 
     # -- construction ------------------------------------------------------
 
@@ -644,17 +767,19 @@ class Codec:
                 c.wrong_length += 1
                 self._diag_flags |= DIAG_MALFORMED
                 return
-            decoded = rx.message.decode(bytes(data), False, True)
-            alive = rx.alive
-            if alive is not None:
-                counter = decoded[alive]
+            values = rx.layout.unpack(data)  # type: ignore[union-attr]
+            i = 0
+            if rx.alive is not None:
+                counter = values[0]
                 if counter == rx.last_alive:
                     c.stale_alive += 1
                     return
                 rx.last_alive = counter
+                i = 1
             for slot in rx.slots:
-                v = float(decoded[slot.signal]) * slot.factor
-                if v != v or v in (math.inf, -math.inf):
+                v = values[i] * slot.factor
+                i += 1
+                if not isfinite(v):
                     c.decode_errors += 1
                     self._diag_flags |= DIAG_MALFORMED
                     continue
@@ -743,24 +868,21 @@ class Codec:
                 values = self._status_values(tx, status or SimStatus())
             else:
                 values = self._diag_values(tx, status or SimStatus())
-            if tx.alive is not None:
-                values[tx.alive.name] = tx.alive.next()
-            message = tx.message
             try:
-                data = encode_checked(message, values)
+                data = tx.encode(values)
             except CodecError:
                 self.counters.non_finite_outputs += 1
                 continue
-            out.append((tx.role, make_frame(message, data, ts)))
+            out.append((tx.role, make_frame(tx.message, data, ts)))
             self.counters.sent += 1
         return out
 
-    def _output_values(self, tx: TxMessage, outputs: Mapping[str, float]) -> dict[str, float]:
-        values = dict(tx.static)
+    def _output_values(self, tx: TxMessage, outputs: Mapping[str, float]) -> list[float]:
+        values = tx.base.copy()
         c = self.counters
         for slot in tx.slots:
             v = outputs.get(slot.output, math.nan) / slot.factor
-            if v != v or v in (math.inf, -math.inf):
+            if not isfinite(v):
                 c.non_finite_outputs += 1
                 self._diag_flags |= DIAG_OUTPUT_REPLACED
                 v = slot.last
@@ -771,10 +893,10 @@ class Codec:
                 v = slot.hi
                 c.output_clamped += 1
             slot.last = v
-            values[slot.signal] = v
+            values[slot.pos] = v
         return values
 
-    def _status_values(self, tx: TxMessage, status: SimStatus) -> dict[str, float]:
+    def _status_values(self, tx: TxMessage, status: SimStatus) -> list[float]:
         source = {
             "overruns": status.overruns,
             "worst_compute_us": status.worst_compute_us,
@@ -783,7 +905,7 @@ class Codec:
         }
         return self._saturated(tx, source, wrap=False)
 
-    def _diag_values(self, tx: TxMessage, status: SimStatus) -> dict[str, float]:
+    def _diag_values(self, tx: TxMessage, status: SimStatus) -> list[float]:
         c = self.counters
         source = {
             "flags": self._diag_flags,
@@ -799,15 +921,15 @@ class Codec:
         return self._saturated(tx, source, wrap=True)
 
     @staticmethod
-    def _saturated(tx: TxMessage, source: Mapping[str, float], wrap: bool) -> dict[str, float]:
-        values = dict(tx.static)
+    def _saturated(tx: TxMessage, source: Mapping[str, float], wrap: bool) -> list[float]:
+        values = tx.base.copy()
         for slot in tx.slots:
             v = float(source[slot.output])
             if not math.isfinite(v):
                 v = slot.lo
             if wrap and v > slot.hi:
                 v = v % (slot.hi + 1.0)
-            values[slot.signal] = min(max(v, slot.lo), slot.hi)
+            values[slot.pos] = min(max(v, slot.lo), slot.hi)
         return values
 
     def reset_schedule(self) -> None:
@@ -833,7 +955,3 @@ def base_dir_of(source: str) -> Path:
         return Path.cwd()
     return p.resolve().parent
 
-
-def monotonic_s() -> float:
-    """The clock the runtime feeds frames with (kept here so tests can see which one)."""
-    return time.monotonic()

@@ -23,6 +23,10 @@ LOG = logging.getLogger(__name__)
 SUBCOMMANDS: tuple[str, ...] = (
     "simulate",
     "check",
+    "refrigerant_fit",
+    "run",
+    "ecu",
+    "bench",
 )
 
 

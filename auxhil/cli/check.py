@@ -6,8 +6,12 @@ import argparse
 import logging
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from auxhil.config import load_config
+from auxhil.config import Config, load_config
+
+if TYPE_CHECKING:
+    from auxhil.bus.codec import Codec
 
 LOG = logging.getLogger(__name__)
 
@@ -25,5 +29,18 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
 
 def _run(args: argparse.Namespace) -> int:
     config = load_config(args.config, args.set)
-    sys.stdout.write(f"{config.source}: ok\n")
+    codec = _resolve_mapping(config)
+    roles = ", ".join(f"{r}: {len(codec.receive_filters(r))} subscribed ids" for r in codec.roles)
+    sys.stdout.write(
+        f"mapping: {len(codec.input_names)} inputs, {len(codec.sent_messages)} sent messages ({roles})\n"
+        f"{config.source}: ok\n"
+    )
     return 0
+
+
+def _resolve_mapping(config: Config) -> Codec:
+    """The bus mapping resolved against its databases and the plant's outputs (one ConfigError)."""
+    from auxhil.bus.codec import Codec
+    from auxhil.plant.plant import build_plant
+
+    return Codec.from_config(config, build_plant(config).output_names)

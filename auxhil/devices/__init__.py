@@ -28,6 +28,6 @@ class DeviceSpec:
 
 def registry() -> tuple[DeviceSpec, ...]:
     """Every device auxhil has, in belt order."""
-    from auxhil.devices import pump
+    from auxhil.devices import alternator, compressor, pump
 
-    return (pump.SPEC,)
+    return (compressor.SPEC, alternator.SPEC, pump.SPEC)

@@ -120,8 +120,7 @@ class FakeClock(Clock):
 
     def sleep_until(self, deadline: float) -> None:
         self.sleeps += 1
-        if deadline > self._t:
-            self._t = deadline
+        self._t = max(self._t, deadline)
 
     def advance(self, seconds: float) -> None:
         """Move time forward by ``seconds`` (>= 0), e.g. to model a slow frame."""

@@ -38,7 +38,7 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Iterable
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import FrameType
@@ -181,8 +181,9 @@ class Daemon:
     a SIGHUP reload reads them again.  ``ecu``: a scenario for the built-in
     ECU emulator (``None``: no emulator); ``ecu_loop``: play it again from
     the start when it ends.  ``record``: a log path for every received and
-    sent frame.  ``clock``/``opener``/``notifier``/``status_stream`` are the
-    seams for tests.
+    sent frame.  ``status_stream`` gets the live status line,
+    ``summary_stream`` (default: the status stream) the summary at the stop.
+    ``clock``/``opener``/``notifier`` are the seams for tests.
     """
 
     def __init__(
@@ -190,7 +191,7 @@ class Daemon:
         config: Config,
         *,
         config_path: Path | None = None,
-        overrides: Iterable[str] = (),
+        overrides: Mapping[str, Any] | None = None,
         ecu: Any = None,
         ecu_loop: bool = True,
         record: Path | None = None,
@@ -200,17 +201,19 @@ class Daemon:
         opener: Opener | None = None,
         notifier: Notifier | None = None,
         status_stream: TextIO | None = None,
+        summary_stream: TextIO | None = None,
     ) -> None:
         from auxhil.bus.codec import Codec
 
         self.config = config
         self.config_path = config_path
-        self.overrides = tuple(overrides)
+        self.overrides: dict[str, Any] = dict(overrides or {})
         rt = config.runtime
         self.frame_s = rt.frame_s
         self.clock: Clock = clock if clock is not None else MonotonicClock(spin_s=rt.spin_s)
         self.notifier = notifier if notifier is not None else Notifier()
         self.status_stream = status_stream
+        self.summary_stream = summary_stream if summary_stream is not None else status_stream
         self.plant = build_plant(config, "hil")
         self.codec = Codec.from_config(config, self.plant.output_names)
         bus_params = config.section("bus", BusParams)
@@ -218,14 +221,19 @@ class Daemon:
         self.ecu: Any = None
         self.ecu_buses: BusSet | None = None
         self._ecu_ticks = 0
+        self._ecu_feed: Any = _discard
         self.ecu_loop = ecu_loop
         if ecu is not None:
-            from auxhil.ecu import EcuEmulator
+            if hasattr(ecu, "frames_due"):
+                self.ecu = ecu  # an emulator-like object (auxhil.testing's handle)
+            else:
+                from auxhil.ecu import EcuEmulator
 
-            ecu_codec = Codec.from_config(config, self.plant.output_names)
-            self.ecu = EcuEmulator(ecu, ecu_codec)
-            self._ecu_ticks = max(1, round(float(self.ecu.duration_s) / self.frame_s))
-            self.ecu_buses = BusSet(bus_params, tuple(ecu_codec.roles), lambda _role: [], opener)
+                self.ecu = EcuEmulator(ecu, Codec.from_config(config, self.plant.output_names))
+            duration = float(self.ecu.duration_s)
+            self._ecu_ticks = max(1, round(duration / self.frame_s)) if math.isfinite(duration) else 0
+            self._ecu_feed = getattr(self.ecu, "feed", None) or _discard
+            self.ecu_buses = BusSet(bus_params, tuple(self.codec.roles), lambda _role: [], opener)
         self.record_path = record
         self.record_max_bytes = record_max_bytes
         self.recorder: Any = None
@@ -246,10 +254,15 @@ class Daemon:
         self._beat_every = max(1, round(beat_s / self.frame_s))
         self._status_every = max(1, round(rt.status_interval_s / self.frame_s)) if rt.status_interval_s > 0 else 0
         self._last_beat_overruns = 0
+        #: SIM_Status fields are refreshed every this many frames (0.1 s, the DBC's SIM_Status cycle)
+        self._status_refresh_every = max(1, round(0.1 / self.frame_s))
         self.healthy = True
         self.outputs: dict[str, float] = {}
         self._faults_seen: dict[str, int] = {}
-        self.status = self._make_status()
+        from auxhil.bus.codec import SimStatus
+
+        #: what SIM_Status reports; refreshed once per status interval (and its worst compute time)
+        self.status = SimStatus()
         self._ready_sent = False
         self._reload_requested = False
         self._reload_thread: threading.Thread | None = None
@@ -267,25 +280,22 @@ class Daemon:
 
     # -- status ------------------------------------------------------------
 
-    def _make_status(self) -> Any:
-        from auxhil.bus.codec import SimStatus
-
+    def _update_status(self) -> None:
+        """Refresh the ``SIM_Status`` fields from the loop statistics, plant counters and buses."""
+        st = self.status
         stats = self.loop.stats
-        faults = self.plant.counters.device_faults
-        names = [d.name for d in self.plant.devices]
+        counters = self.plant.counters
+        faults = counters.device_faults
         flags = 0
-        for i, name in enumerate(names):
-            if name in self.plant.counters.faulted_now or faults.get(name, 0) > self._faults_seen.get(name, 0):
+        for i, dev in enumerate(self.plant.devices):
+            name = dev.name
+            if name in counters.faulted_now or faults.get(name, 0) > self._faults_seen.get(name, 0):
                 flags |= 1 << i
         self._faults_seen = dict(faults)
-        values = {
-            "overruns": stats.overruns,
-            "worst_compute_us": stats.compute_max_s * 1e6,
-            "fault_flags": flags,
-            "bus_errors": self.buses.errors,
-        }
-        wanted = getattr(SimStatus, "__dataclass_fields__", {})
-        return SimStatus(**{k: v for k, v in values.items() if k in wanted})
+        st.overruns = stats.overruns
+        st.worst_compute_us = stats.take_interval_max() * 1e6
+        st.fault_flags = flags
+        st.bus_errors = self.buses.errors
 
     def status_line(self) -> str:
         o = self.outputs
@@ -318,13 +328,11 @@ class Daemon:
         codec = self.codec
         outputs = self.plant.step(codec.inputs(now))
         self.outputs = outputs
-        due = codec.frames_due(tick, self.frame_s, outputs, self.status)
+        due = codec.frames_due(tick, self.frame_s, outputs, self.status, self._wall())
         if due:
-            wall = self._wall()
             single = self._single_port
             by_role = self.buses.by_role
             for role, msg in due:
-                msg.timestamp = wall
                 msg.is_rx = False
                 (single if single is not None else by_role[role]).send(msg, now)
                 if record is not None:
@@ -334,12 +342,19 @@ class Daemon:
         ecu = self.ecu
         if ecu is not None and self.ecu_buses is not None:
             eb = self.ecu_buses
-            if self._ecu_ticks and not self.ecu_loop and tick + 1 >= self._ecu_ticks:
-                ecu_tick = None
+            n = self._ecu_ticks
+            nxt = tick + 1
+            if n == 0:
+                ecu_tick: int | None = nxt
+            elif self.ecu_loop:
+                ecu_tick = nxt % n
+                if ecu_tick == 0 and hasattr(ecu, "reset"):
+                    ecu.reset()  # the scenario starts again: its send schedules too
             else:
-                ecu_tick = (tick + 1) % self._ecu_ticks if self.ecu_loop else tick + 1
+                ecu_tick = nxt if nxt < n else None
+            feed = self._ecu_feed
             for port, role in eb.readers:
-                port.drain(_discard, now, role, None)  # keep the emulator's receive queue empty
+                port.drain(feed, now, role, None)  # the emulator reads (or drops) what the simulator sent
             if ecu_tick is not None:
                 by_role = eb.by_role
                 for role, msg in ecu.frames_due(ecu_tick, self.frame_s):
@@ -355,6 +370,8 @@ class Daemon:
         if self._reload_result is not None:
             self._finish_reload()
         frames = tick + 1
+        if frames % self._status_refresh_every == 0:
+            self._update_status()
         if frames % self._beat_every == 0:
             self._beat()
         if self._status_every and frames % self._status_every == 0 and self.status_stream is not None:
@@ -371,7 +388,6 @@ class Daemon:
         overruns = stats.overruns
         self.healthy = overruns - self._last_beat_overruns <= self.config.runtime.watchdog_max_overruns
         self._last_beat_overruns = overruns
-        self.status = self._make_status()
         if self.healthy:
             self.notifier.watchdog()
         if self._gc_managed:
@@ -479,10 +495,10 @@ class Daemon:
             gc.disable()
             self._gc_managed = True
 
-    def step_frames(self, n: int) -> StatsSnapshot:
-        """Run ``n`` frames on the daemon's clock (tests: a FakeClock); no signals, no summary."""
+    def step_frames(self, n: int) -> None:
+        """Run ``n`` more frames on the daemon's clock (tests: a FakeClock); no signals, no summary."""
         self.start()
-        return self.loop.run(max_frames=n, start=self.clock.now() if self.loop.stats.frames == 0 else None)
+        self.loop.run_frames(max_frames=n)
 
     def run(self, install_signals: bool = True) -> DaemonResult:
         """Run until stopped (signal, duration, overrun policy); close everything; return the result."""
@@ -497,13 +513,13 @@ class Daemon:
             self.notifier.stopping()
             for sig, handler in old.items():
                 signal.signal(sig, handler)
-            recorded = getattr(self.recorder, "count", 0) if self.recorder is not None else 0
+            recorded = getattr(self.recorder, "frames", 0) if self.recorder is not None else 0
             self.close()
         result = self.result(recorded)
         LOG.info("%s", result.summary())
-        if self.status_stream is not None:
-            self.status_stream.write(result.summary() + "\n")
-            self.status_stream.flush()
+        if self.summary_stream is not None:
+            self.summary_stream.write(result.summary() + "\n")
+            self.summary_stream.flush()
         return result
 
     def result(self, recorded: int = 0) -> DaemonResult:

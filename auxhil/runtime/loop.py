@@ -103,6 +103,8 @@ class FrameStats:
         self._ring_i = 0
         self._hist = [0] * HIST_BINS
         self.compute_max_s = 0.0
+        self.interval_max_s = 0.0
+        self.interval_late_max_s = 0.0
         self.lateness_sum_s = 0.0
         self.lateness_max_s = 0.0
         self.late_starts = 0
@@ -121,11 +123,25 @@ class FrameStats:
         self._ring_i = (i + 1) & (RING_SIZE - 1)
         b = int(compute_s * 1e6)  # HIST_BIN_S = 1 us
         self._hist[b if b < HIST_BINS else HIST_BINS - 1] += 1
-        if compute_s > self.compute_max_s:
-            self.compute_max_s = compute_s
+        if compute_s > self.interval_max_s:
+            self.interval_max_s = compute_s
+            if compute_s > self.compute_max_s:  # noqa: PLR1730 - a compare is cheaper than max() per frame
+                self.compute_max_s = compute_s
         self.lateness_sum_s += lateness_s
-        if lateness_s > self.lateness_max_s:
-            self.lateness_max_s = lateness_s
+        if lateness_s > self.interval_late_max_s:
+            self.interval_late_max_s = lateness_s
+            if lateness_s > self.lateness_max_s:  # noqa: PLR1730
+                self.lateness_max_s = lateness_s
+
+    def take_interval_max(self) -> float:
+        """Worst compute time since the previous call, s (then starts a new interval)."""
+        value, self.interval_max_s = self.interval_max_s, 0.0
+        return value
+
+    def take_interval_lateness_max(self) -> float:
+        """Worst start lateness since the previous call, s (then starts a new interval)."""
+        value, self.interval_late_max_s = self.interval_late_max_s, 0.0
+        return value
 
     def percentile_us(self, q: float) -> float:
         """The ``q`` quantile (0..1) of all compute times, us (upper bin edge, 1 us resolution)."""
@@ -206,11 +222,22 @@ class FrameLoop:
         self.tick = 0
         #: why the loop stopped: "requested", "frames", "overrun" (or None while running)
         self.stop_reason: str | None = None
+        #: the tick that was next (or running) when the stop was requested
+        self.stop_requested_tick: int | None = None
         self._stop = False
 
     def request_stop(self) -> None:
         """Ask the loop to end after the current frame (async-signal safe: sets a flag)."""
+        if not self._stop:
+            self.stop_requested_tick = self.tick
         self._stop = True
+
+    @property
+    def frames_after_stop_request(self) -> int | None:
+        """Ticks begun after the stop request (the frame running at the request counts): at most 1."""
+        if self.stop_requested_tick is None:
+            return None
+        return self.tick - self.stop_requested_tick
 
     @property
     def stop_requested(self) -> bool:
@@ -221,7 +248,17 @@ class FrameLoop:
         return self.start + tick * self.frame_s
 
     def run(self, max_frames: int | None = None, start: float | None = None) -> StatsSnapshot:
-        """Run until stopped; return the final statistics (also logged)."""
+        """Run until stopped; return the final statistics (also logged).
+
+        A second call continues on the same grid (tick numbers go on).
+        """
+        self.run_frames(max_frames, start)
+        final = self.stats.snapshot()
+        LOG.info("%s stopped (%s): %s", self.name, self.stop_reason, final.line())
+        return final
+
+    def run_frames(self, max_frames: int | None = None, start: float | None = None) -> None:
+        """:meth:`run` without the final statistics (cheap enough to call per frame in tests)."""
         clock = self.clock
         frame_s = self.frame_s
         stats = self.stats
@@ -230,8 +267,10 @@ class FrameLoop:
         stop_on_overrun = self.policy == "stop"
         stats_every = self.stats_every
         now = clock.now
-        self.start = t_start = now() if start is None else start
-        tick = self.tick = 0
+        if math.isnan(self.start):
+            self.start = now() if start is None else start
+        t_start = self.start
+        tick = self.tick
         frames_run = 0
         self.stop_reason = None
         while True:
@@ -268,11 +307,9 @@ class FrameLoop:
                 if first_open > next_tick:
                     stats.skipped += first_open - next_tick
                     next_tick = first_open
+            self.tick = next_tick
             if housekeeping is not None:
                 housekeeping(tick, t1)
-            if stats_every and frames_run % stats_every == 0:
+            if stats_every and stats.frames % stats_every == 0:
                 LOG.info("%s: %s", self.name, stats.snapshot().line())
-            tick = self.tick = next_tick
-        final = stats.snapshot()
-        LOG.info("%s stopped (%s): %s", self.name, self.stop_reason, final.line())
-        return final
+            tick = self.tick

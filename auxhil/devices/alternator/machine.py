@@ -181,6 +181,86 @@ def _sines(theta: float) -> tuple[float, float, float]:
     return s0, s0 * _C120 - c0 * _S120, s0 * _C120 + c0 * _S120
 
 
+def _topology(
+    i_a: float, i_b: float, i_c: float, ea: float, eb: float, ec: float, v_up: float, v_lo: float
+) -> tuple[int, int, int]:
+    """Diode states (+1 upper, -1 lower, 0 blocked) of the three phases.
+
+    A phase carrying current keeps its diode; with no current at all the
+    highest and lowest phases start once the largest line EMF exceeds
+    ``v_up - v_lo``; a floating third phase joins when its potential
+    forward biases one of its diodes.
+    """
+    ma = 1 if i_a > 0.0 else (-1 if i_a < 0.0 else 0)
+    mb = 1 if i_b > 0.0 else (-1 if i_b < 0.0 else 0)
+    mc = 1 if i_c > 0.0 else (-1 if i_c < 0.0 else 0)
+    n_on = (ma != 0) + (mb != 0) + (mc != 0)
+    if n_on == 0:
+        e_max = max(ea, eb, ec)
+        e_min = min(ea, eb, ec)
+        if e_max - e_min <= v_up - v_lo:
+            return 0, 0, 0
+        top = 0 if ea == e_max else (1 if eb == e_max else 2)
+        bottom = 2 if ec == e_min else (1 if eb == e_min else 0)
+        ma = 1 if top == 0 else (-1 if bottom == 0 else 0)
+        mb = 1 if top == 1 else (-1 if bottom == 1 else 0)
+        mc = 1 if top == 2 else (-1 if bottom == 2 else 0)
+        n_on = 2
+    if n_on == 2:
+        pot = _floating_potential(ma, mb, mc, ea, eb, ec, v_up, v_lo)
+        side = 1 if pot > v_up else (-1 if pot < v_lo else 0)
+        if ma == 0:
+            ma = side
+        elif mb == 0:
+            mb = side
+        else:
+            mc = side
+    return ma, mb, mc
+
+
+def _floating_potential(
+    ma: int, mb: int, mc: int, ea: float, eb: float, ec: float, v_up: float, v_lo: float
+) -> float:
+    """Terminal potential of the one blocked phase while the other two conduct."""
+    va = v_up if ma > 0 else v_lo
+    vb = v_up if mb > 0 else v_lo
+    vc = v_up if mc > 0 else v_lo
+    if ma == 0:
+        return ea + 0.5 * (vb + vc - eb - ec)
+    if mb == 0:
+        return eb + 0.5 * (va + vc - ea - ec)
+    return ec + 0.5 * (va + vb - ea - eb)
+
+
+def _segment(
+    i_a: float, i_b: float, i_c: float, ma: int, mb: int, mc: int,
+    s0: tuple[float, float, float], s1: tuple[float, float, float],
+    amp: float, v_up: float, v_lo: float, R: float, L: float, h: float,
+) -> tuple[float, float, float]:
+    """Trapezoidal step of the phase currents over ``h`` with a fixed topology."""
+    oa = ma != 0
+    ob = mb != 0
+    oc = mc != 0
+    n_on = oa + ob + oc
+    if n_on == 0:
+        return 0.0, 0.0, 0.0
+    fa = amp * 0.5 * (s0[0] + s1[0]) - (v_up if ma > 0 else v_lo)
+    fb = amp * 0.5 * (s0[1] + s1[1]) - (v_up if mb > 0 else v_lo)
+    fc = amp * 0.5 * (s0[2] + s1[2]) - (v_up if mc > 0 else v_lo)
+    vn = -(fa * oa + fb * ob + fc * oc) / n_on
+    g = L / h
+    keep = (g - 0.5 * R) / (g + 0.5 * R)
+    gain = 1.0 / (g + 0.5 * R)
+    na = keep * i_a + gain * (fa + vn) if oa else 0.0
+    nb = keep * i_b + gain * (fb + vn) if ob else 0.0
+    nc = keep * i_c + gain * (fc + vn) if oc else 0.0
+    return na, nb, nc
+
+
+#: most topology events one step resolves inside itself
+_MAX_SEGMENTS = 4
+
+
 def stator_step(
     i_a: float,
     i_b: float,
@@ -190,104 +270,134 @@ def stator_step(
     psi: float,
     v_dc: float,
     h: float,
-    p: MachineParams,
+    R: float,
+    L: float,
+    vd: float,
 ) -> StatorStep:
     """Advance the three phase currents through the diode bridge by ``h``.
 
     ``theta``, ``omega_e``: electrical angle at the step's start and speed;
-    ``psi``: peak rotor flux linkage, Wb; ``v_dc``: DC-link voltage, V.  The
-    bridge topology is decided at the step's start from the current signs
-    and, for a phase without current, from its floating potential; a current
-    that would cross zero stops at zero (its diode turns off).  The phase
-    equations are integrated with the trapezoidal rule, whose step means
-    (``(x_n + x_n+1) / 2``) make the discrete energy balance
-    ``sum e i = R sum i^2 + (V_dc + 2 V_d) i_dc + d/dt(L i^2 / 2)`` exact
-    while the topology holds.
+    ``psi``: peak rotor flux linkage, Wb; ``v_dc``: DC-link voltage, V;
+    ``R``, ``L``: phase resistance (ohm) and equivalent inductance (H); ``vd``:
+    diode forward drop, V.
+
+    Each topology (which diodes conduct) is integrated with the trapezoidal
+    rule, whose step means (``(x_n + x_n+1) / 2``) make the discrete energy
+    balance ``sum e i = R sum i^2 + (V_dc + 2 V_d) i_dc + d/dt(L i^2 / 2)``
+    exact.  Diode events inside the step (a current reaching zero, a blocked
+    phase becoming forward biased, conduction starting) are located by linear
+    interpolation and the step is split there, so that commutation is resolved
+    below the step length: this is what keeps the model accurate at the
+    0.16 ms real-time substep.
     """
-    vd = p.diode_forward_drop_v
     v_up = v_dc + vd
     v_lo = -vd
-    R = p.stator_resistance_ohm
-    sa, sb, sc = _sines(theta)
-    ta, tb, tc = _sines(theta + omega_e * h)
     amp = omega_e * psi
-    ea = amp * sa
-    eb = amp * sb
-    ec = amp * sc
-    ma = 1 if i_a > 0.0 else (-1 if i_a < 0.0 else 0)
-    mb = 1 if i_b > 0.0 else (-1 if i_b < 0.0 else 0)
-    mc = 1 if i_c > 0.0 else (-1 if i_c < 0.0 else 0)
-    n_on = (ma != 0) + (mb != 0) + (mc != 0)
-    if n_on == 0:
-        # all diodes blocked: the highest and lowest phases start conducting
-        # once the largest line EMF exceeds the DC voltage plus two drops
-        e_max = max(ea, eb, ec)
-        e_min = min(ea, eb, ec)
-        if e_max - e_min > v_up - v_lo:
-            top = 0 if ea == e_max else (1 if eb == e_max else 2)
-            bottom = 2 if ec == e_min else (1 if eb == e_min else 0)
-            ma = 1 if top == 0 else (-1 if bottom == 0 else 0)
-            mb = 1 if top == 1 else (-1 if bottom == 1 else 0)
-            mc = 1 if top == 2 else (-1 if bottom == 2 else 0)
-            n_on = 2
+    th = theta
+    rest = h
+    s0 = _sines(th)
+    acc_sin = acc_dc = acc_sq = 0.0
+    forced: tuple[int, int] | None = None  # (phase, side) a turn-on event decided
+    for seg in range(_MAX_SEGMENTS):
+        ea, eb, ec = amp * s0[0], amp * s0[1], amp * s0[2]
+        ma, mb, mc = _topology(i_a, i_b, i_c, ea, eb, ec, v_up, v_lo)
+        if forced is not None:
+            k, side = forced
+            if k == 0:
+                ma = side
+            elif k == 1:
+                mb = side
+            else:
+                mc = side
+            forced = None
+        s1 = _sines(th + omega_e * rest)
+        na, nb, nc = _segment(i_a, i_b, i_c, ma, mb, mc, s0, s1, amp, v_up, v_lo, R, L, rest)
+        frac = 1.0
+        event = -1  # 0..2 zero crossing of that phase, 3..5 turn-on of phase k-3, 6 conduction start
+        last = seg == _MAX_SEGMENTS - 1
+        if not last:
+            n_on = (ma != 0) + (mb != 0) + (mc != 0)
+            if ma * na < 0.0 and i_a != 0.0:
+                f = i_a / (i_a - na)
+                if f < frac:
+                    frac, event = f, 0
+            if mb * nb < 0.0 and i_b != 0.0:
+                f = i_b / (i_b - nb)
+                if f < frac:
+                    frac, event = f, 1
+            if mc * nc < 0.0 and i_c != 0.0:
+                f = i_c / (i_c - nc)
+                if f < frac:
+                    frac, event = f, 2
+            if n_on == 2:
+                pot0 = _floating_potential(ma, mb, mc, ea, eb, ec, v_up, v_lo)
+                pot1 = _floating_potential(ma, mb, mc, amp * s1[0], amp * s1[1], amp * s1[2], v_up, v_lo)
+                k = 0 if ma == 0 else (1 if mb == 0 else 2)
+                for bound in (v_up, v_lo):
+                    if (pot0 - bound) * (pot1 - bound) < 0.0:
+                        f = (bound - pot0) / (pot1 - pot0)
+                        if f < frac:
+                            frac, event = f, 3 + k
+            elif n_on == 0:
+                d0 = max(ea, eb, ec) - min(ea, eb, ec) - (v_up - v_lo)
+                d1 = amp * (max(s1) - min(s1)) - (v_up - v_lo)
+                if d1 > 0.0 >= d0:
+                    f = -d0 / (d1 - d0)
+                    if f < frac:
+                        frac, event = f, 6
+        if event >= 0:
+            frac = max(frac, 1e-9)
+            part = rest * frac
+            s1 = _sines(th + omega_e * part)
+            if event == 6:
+                na = nb = nc = 0.0
+            else:
+                na, nb, nc = _segment(i_a, i_b, i_c, ma, mb, mc, s0, s1, amp, v_up, v_lo, R, L, part)
+            if event <= 2:
+                # that diode turns off exactly: the other conducting phases share the rest
+                if event == 0:
+                    na = 0.0
+                elif event == 1:
+                    nb = 0.0
+                else:
+                    nc = 0.0
+            if event in (3, 4, 5):
+                pot1 = _floating_potential(ma, mb, mc, amp * s1[0], amp * s1[1], amp * s1[2], v_up, v_lo)
+                forced = (event - 3, 1 if pot1 >= 0.5 * (v_up + v_lo) else -1)
         else:
-            return StatorStep(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-    if n_on == 2:
-        # the floating phase turns on when its potential forward biases a diode
-        va = v_up if ma > 0 else v_lo
-        vb = v_up if mb > 0 else v_lo
-        vc = v_up if mc > 0 else v_lo
-        if ma == 0:
-            pot = ea + 0.5 * (vb + vc - eb - ec)
-            ma = 1 if pot > v_up else (-1 if pot < v_lo else 0)
-        elif mb == 0:
-            pot = eb + 0.5 * (va + vc - ea - ec)
-            mb = 1 if pot > v_up else (-1 if pot < v_lo else 0)
-        else:
-            pot = ec + 0.5 * (va + vb - ea - eb)
-            mc = 1 if pot > v_up else (-1 if pot < v_lo else 0)
-        n_on = (ma != 0) + (mb != 0) + (mc != 0)
-    va = v_up if ma > 0 else v_lo
-    vb = v_up if mb > 0 else v_lo
-    vc = v_up if mc > 0 else v_lo
-    oa = ma != 0
-    ob = mb != 0
-    oc = mc != 0
-    # mean forcing over the step: EMF at both ends, terminal and neutral potentials
-    fa = amp * 0.5 * (sa + ta) - va
-    fb = amp * 0.5 * (sb + tb) - vb
-    fc = amp * 0.5 * (sc + tc) - vc
-    vn = -(fa * oa + fb * ob + fc * oc) / n_on
-    g = p.phase_inductance_h / h
-    keep = (g - 0.5 * R) / (g + 0.5 * R)
-    gain = 1.0 / (g + 0.5 * R)
-    na = keep * i_a + gain * (fa + vn) if oa else 0.0
-    nb = keep * i_b + gain * (fb + vn) if ob else 0.0
-    nc = keep * i_c + gain * (fc + vn) if oc else 0.0
-    # a current crossing zero stops there: its diode turns off
-    free_a = oa
-    free_b = ob
-    free_c = oc
-    if ma * na < 0.0:
-        na, free_a = 0.0, False
-    if mb * nb < 0.0:
-        nb, free_b = 0.0, False
-    if mc * nc < 0.0:
-        nc, free_c = 0.0, False
-    residual = na + nb + nc
-    if residual != 0.0:
-        n_free = free_a + free_b + free_c
-        if n_free:
-            d = residual / n_free
-            na = na - d if free_a else na
-            nb = nb - d if free_b else nb
-            nc = nc - d if free_c else nc
-    xa = 0.5 * (i_a + na)
-    xb = 0.5 * (i_b + nb)
-    xc = 0.5 * (i_c + nc)
-    sin_current = 0.5 * ((sa + ta) * xa + (sb + tb) * xb + (sc + tc) * xc)
-    i_dc = (xa if xa > 0.0 else 0.0) + (xb if xb > 0.0 else 0.0) + (xc if xc > 0.0 else 0.0)
-    return StatorStep(na, nb, nc, sin_current, i_dc, xa * xa + xb * xb + xc * xc)
+            part = rest
+        # a current crossing zero anyway (last segment) stops there
+        free_a = ma != 0
+        free_b = mb != 0
+        free_c = mc != 0
+        if ma * na < 0.0 or (event == 0):
+            na, free_a = 0.0, False
+        if mb * nb < 0.0 or (event == 1):
+            nb, free_b = 0.0, False
+        if mc * nc < 0.0 or (event == 2):
+            nc, free_c = 0.0, False
+        residual = na + nb + nc
+        if residual != 0.0:
+            n_free = free_a + free_b + free_c
+            if n_free:
+                d = residual / n_free
+                na = na - d if free_a else na
+                nb = nb - d if free_b else nb
+                nc = nc - d if free_c else nc
+        xa = 0.5 * (i_a + na)
+        xb = 0.5 * (i_b + nb)
+        xc = 0.5 * (i_c + nc)
+        acc_sin += part * 0.5 * ((s0[0] + s1[0]) * xa + (s0[1] + s1[1]) * xb + (s0[2] + s1[2]) * xc)
+        acc_dc += part * ((xa if xa > 0.0 else 0.0) + (xb if xb > 0.0 else 0.0) + (xc if xc > 0.0 else 0.0))
+        acc_sq += part * (xa * xa + xb * xb + xc * xc)
+        i_a, i_b, i_c = na, nb, nc
+        if event < 0:
+            break
+        th += omega_e * part
+        rest -= part
+        s0 = s1
+    inv = 1.0 / h
+    return StatorStep(i_a, i_b, i_c, acc_sin * inv, acc_dc * inv, acc_sq * inv)
 
 
 @dataclass(frozen=True)
@@ -342,17 +452,20 @@ def mil_steady_cycle(
     n_settle = math.ceil(settle / h)
     n_avg = max(1, round(periods * period / h))
     h_avg = periods * period / n_avg  # whole periods exactly
+    R = p.stator_resistance_ohm
+    L = p.phase_inductance_h
+    vd = p.diode_forward_drop_v
     ia = ib = ic = 0.0
     for n in range(n_settle):
         theta = (omega_e * h * n) % TWO_PI
-        r = stator_step(ia, ib, ic, theta, omega_e, psi, v_dc, h, p)
+        r = stator_step(ia, ib, ic, theta, omega_e, psi, v_dc, h, R, L, vd)
         ia, ib, ic = r.i_a, r.i_b, r.i_c
     theta0 = omega_e * h * n_settle
     trace = np.empty(n_avg)
     sum_idc = sum_sq = 0.0
     for n in range(n_avg):
         theta = (theta0 + omega_e * h_avg * n) % TWO_PI
-        r = stator_step(ia, ib, ic, theta, omega_e, psi, v_dc, h_avg, p)
+        r = stator_step(ia, ib, ic, theta, omega_e, psi, v_dc, h_avg, R, L, vd)
         ia, ib, ic = r.i_a, r.i_b, r.i_c
         trace[n] = p.pole_pairs * psi * r.sin_current
         sum_idc += r.i_dc

@@ -86,8 +86,7 @@ class Circuit:
         g_bypass = (1.0 - x) * self.bypass_g_max
         q_over_g = q_reg / (g_gear + g_bypass)
         pressure = q_over_g * q_over_g
-        if pressure > self.relief_pa:
-            pressure = self.relief_pa
+        pressure = min(pressure, self.relief_pa)
         root = math.sqrt(pressure)
         return CircuitState(pressure, g_gear * root, g_bypass * root)
 

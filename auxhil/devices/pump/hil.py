@@ -10,6 +10,7 @@ position (a float, 0 = open, 1 = closed).
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Mapping
 from typing import ClassVar
 
@@ -71,7 +72,7 @@ class PumpHil(PumpBase):
 
     def step(self, t: float, h: float, x: float, u: Inputs) -> tuple[float, Outputs]:
         w = u[SHAFT_SPEED]
-        if not w > 0.0:  # standing (or NaN): no flow, no friction
+        if not 0.0 < w < math.inf:  # standing, or no valid speed: no flow, no friction
             w = 0.0
         x_next = valve_lag(x, u["pump_valve_duty"], h, self.params.valve_time_constant_s)
         op = self.circuit.solve(w, u["steering_torque_nm"], x_next)

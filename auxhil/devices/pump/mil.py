@@ -13,7 +13,8 @@ each substep is one *exact backward-Euler step* of
 
 taken in two parts: the volume change at constant mass (exact:
 ``p* = p - beta ln(V_new / V_old)``), then the implicit orifice exchange
-``p = p* + (beta h / V_new) Q(p)``.  The ports' lands are at least a vane
+``p = p* + (beta h / V_new) Q(p)`` with the port opening of the substep's
+midpoint angle.  The ports' lands are at least a vane
 pitch (checked), so a seal faces at most one port and the implicit equation
 is a quadratic in ``z = sqrt|p_b - p|`` with the root::
 
@@ -60,6 +61,8 @@ from auxhil.signals import M3_S_TO_L_MIN, PA_PER_BAR
 LOG = logging.getLogger(__name__)
 
 TWO_PI = 2.0 * math.pi
+#: most substeps one step takes; beyond, the angle per substep grows (the seal step stays stable)
+MAX_SUBSTEPS = 1000
 
 
 @dataclass(frozen=True)
@@ -96,6 +99,15 @@ class PumpMil(PumpBase):
         self.profile_x = np.array([0.0, phi[1] - start, phi[2] - self.pitch - start, phi[3] - start, math.pi])
         self.profile_start = start
         self._ode = p.pressure_model == "ode"
+        # port conductances are piecewise linear in the seal angle mod pi with kinks where a
+        # vane crosses a port edge: tabulated at the kinks, np.interp reproduces them exactly
+        edges = np.concatenate([phi, phi - self.pitch])
+        knots = np.concatenate([edges - math.pi, edges, edges + math.pi, [0.0, math.pi]])
+        self._port_x = np.unique(knots[(knots >= 0.0) & (knots <= math.pi)])
+        self._port_in, self._port_out = self.port_conductances(self._port_x)
+        # friction of all vanes repeats with the pitch: tabulated over one pitch
+        self._fric_x = np.linspace(0.0, self.pitch, 2049)
+        self._fric_y = np.sum(friction_torque_per_w2(p, self._fric_x[:, None] + self.offsets[None, :]), axis=1)
 
     # -- geometry at the seals -------------------------------------------
 
@@ -113,6 +125,15 @@ class PumpMil(PumpBase):
             np.minimum(ov_out, self.pitch) * scale,
         )
 
+    def port_conductances_fast(self, trailing: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`port_conductances` from its exact table (the hot path)."""
+        a = np.mod(trailing, math.pi)
+        return np.interp(a, self._port_x, self._port_in), np.interp(a, self._port_x, self._port_out)
+
+    def friction_per_w2(self, theta: float) -> float:
+        """Friction torque of all vanes at rotor angle ``theta`` over ``w^2``, (4.47), N m s^2."""
+        return float(np.interp(math.fmod(theta, self.pitch), self._fric_x, self._fric_y))
+
     def profile_pressure(self, trailing: np.ndarray, discharge_pa: float) -> np.ndarray:
         """Seal pressures of the prescribed profile (4.58), Pa."""
         a = np.mod(trailing - self.profile_start, math.pi)
@@ -120,14 +141,24 @@ class PumpMil(PumpBase):
         return np.interp(a, self.profile_x, [pl, pl, discharge_pa, discharge_pa, pl])
 
     def seal_step(
-        self, trailing_old: np.ndarray, trailing_new: np.ndarray, p: np.ndarray, h: float, discharge_pa: float
+        self,
+        trailing_old: np.ndarray,
+        trailing_new: np.ndarray,
+        p: np.ndarray,
+        h: float,
+        discharge_pa: float,
+        v_old: np.ndarray,
+        v_new: np.ndarray,
     ) -> np.ndarray:
-        """Seal pressures after a substep of ``h`` (exact backward Euler, see module doc), Pa."""
-        v_old = seal_volume_m3(self.params, trailing_old)
-        v_new = seal_volume_m3(self.params, trailing_new)
+        """Seal pressures after a substep of ``h`` (exact backward Euler, see module doc), Pa.
+
+        ``v_old`` and ``v_new`` are the seal volumes at the two angles (4.50).
+        """
         p_star = p - self.beta * np.log(v_new / v_old)
-        g_in, g_out = self.port_conductances(trailing_new)
-        p_b = np.where(g_in > 0.0, self.intake_pa, discharge_pa)
+        # the port opening over the substep: taken at its midpoint, so that a
+        # substep ending exactly on a port edge still sees the opening it crossed
+        g_in, g_out = self.port_conductances_fast(0.5 * (trailing_old + trailing_new))
+        p_b = np.where(g_in >= g_out, self.intake_pa, discharge_pa)
         g = (self.beta * h / v_new) * (g_in + g_out)
         d = p_b - p_star
         ad = np.abs(d)
@@ -143,34 +174,44 @@ class PumpMil(PumpBase):
 
     def initial_state(self) -> PumpMilState:
         n = self.params.vanes
-        return PumpMilState(0.0, np.full(n, self.intake_pa), self.initial_valve_closed)
+        p = np.full(n, self.intake_pa)
+        p.setflags(write=False)
+        return PumpMilState(0.0, p, self.initial_valve_closed)
 
     def step(self, t: float, h: float, x: PumpMilState, u: Inputs) -> tuple[PumpMilState, Outputs]:
         w = u[SHAFT_SPEED]
-        if not w > 0.0:  # standing (or NaN); the belt never turns the pump backwards
+        if not 0.0 < w < math.inf:  # standing, or no valid speed; the belt never turns it backwards
             w = 0.0
         valve = valve_lag(x.valve_closed, u["pump_valve_duty"], h, self.params.valve_time_constant_s)
         op = self.circuit.solve(w, u["steering_torque_nm"], valve)
         p_r = op.pressure_pa
-        n_sub = max(1, math.ceil(w * h / self.max_angle_rad - 1e-9))
+        turns = w * h / self.max_angle_rad
+        # bounded work per step even for an absurd speed (the step is implicit, so still stable)
+        n_sub = MAX_SUBSTEPS if not turns < MAX_SUBSTEPS else max(1, math.ceil(turns - 1e-9))
         hs = h / n_sub
         dtheta = w * hs
         theta = x.angle_rad
         trailing = theta + self.offsets
         p = x.seal_pressure_pa
-        for _ in range(n_sub):
-            theta_new = theta + dtheta
-            trailing_new = theta_new + self.offsets
-            if self._ode:
-                p = self.seal_step(trailing, trailing_new, p, hs, p_r)
-            theta, trailing = theta_new, trailing_new
-        if not self._ode:
-            p = self.profile_pressure(trailing, p_r)
+        if self._ode:
+            params = self.params
+            v = seal_volume_m3(params, trailing)
+            for _ in range(n_sub):
+                theta_new = theta + dtheta
+                trailing_new = theta_new + self.offsets
+                v_new = seal_volume_m3(params, trailing_new)
+                p = self.seal_step(trailing, trailing_new, p, hs, p_r, v, v_new)
+                theta, trailing, v = theta_new, trailing_new, v_new
+        else:
+            theta += n_sub * dtheta
         theta = math.fmod(theta, TWO_PI)
         trailing = theta + self.offsets
+        if not self._ode:
+            p = self.profile_pressure(trailing, p_r)
         pressure_torque = self.pressure_torque_nm(trailing, p)
-        friction = float(np.sum(friction_torque_per_w2(self.params, trailing))) * w * w
+        friction = self.friction_per_w2(theta) * w * w
         torque = pressure_torque / self.params.efficiency + friction
+        p.setflags(write=False)  # states are never mutated, by anyone
         x_next = PumpMilState(theta, p, valve)
         return x_next, {
             "pump_torque_nm": torque,

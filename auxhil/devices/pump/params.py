@@ -32,13 +32,13 @@ class PumpParams:
     vane_length_m: float
     #: mass of one vane m_v, kg (thesis (4.46))
     vane_mass_kg: float
-    #: inlet port opens at this trailing-vane... chamber angle phi_1, deg (second chamber: +180)
+    #: inlet port's leading edge phi_1, deg from the minor axis (the second chamber's ports: +180)
     inlet_open_deg: float
-    #: inlet port closes, phi_2, deg
+    #: inlet port's trailing edge phi_2, deg
     inlet_close_deg: float
-    #: outlet port opens, phi_3, deg
+    #: outlet port's leading edge phi_3, deg
     outlet_open_deg: float
-    #: outlet port closes, phi_4, deg
+    #: outlet port's trailing edge phi_4, deg
     outlet_close_deg: float
     #: full opening area A_b of one port to one seal, m^2 (thesis (4.56))
     port_area_m2: float

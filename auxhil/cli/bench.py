@@ -1,0 +1,135 @@
+"""``auxhil bench``: real-time figures of this machine (DESIGN.md "Command line").
+
+Runs the daemon in-process for ``--seconds`` on a private python-can
+``virtual`` channel with the built-in ECU emulator playing the bundled drive
+cycle: the hil plant of every registered device, the DBC codec, virtual-bus
+receive and send, i.e. exactly the frame ``auxhil run`` computes.  Reports
+the frame compute time (median, p99, max over every frame), start lateness,
+overruns, the resident memory of the running daemon and, where the
+alternator module offers it, the cost of its high-resolution (mil) model at
+the 0.16 ms substep per 1.6 ms frame.
+
+``--json`` prints one JSON object; without it, a few lines for humans.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+import sys
+import time
+from typing import Any
+
+LOG = logging.getLogger(__name__)
+
+
+def add_subparser(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "bench",
+        help="measure the frame compute time and memory of the daemon on this machine",
+        description="Run the daemon on a virtual bus with the built-in ECU and report real-time figures.",
+    )
+    p.add_argument("--seconds", type=float, default=10.0, metavar="S", help="how long to run (default 10)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="parameter override")
+    p.set_defaults(func=_run)
+
+
+def _alternator_mil_cost(frame_s: float) -> dict[str, Any] | None:
+    """The alternator's mil model cost per frame, if its module offers a benchmark function."""
+    try:
+        import importlib
+
+        module = importlib.import_module("auxhil.devices.alternator")
+    except ImportError:
+        return None
+    fn = getattr(module, "mil_frame_cost", None) or getattr(module, "bench_mil_frame", None)
+    if fn is None:
+        return None
+    try:
+        value = fn(frame_s)
+    except TypeError:
+        value = fn()
+    if isinstance(value, dict):
+        return value
+    return {"per_frame_us": float(value)}
+
+
+def measure(seconds: float, overrides: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Run the daemon for ``seconds`` and return the figures (the ``--json`` object)."""
+    from auxhil.cli.run import DRIVE_CYCLE
+    from auxhil.config import load_config
+    from auxhil.runtime.daemon import Daemon, rss_bytes
+    from auxhil.runtime.notify import Notifier
+    from auxhil.scenario import load_scenario
+
+    ov = dict(overrides or {})
+    ov.setdefault("bus.interface", "virtual")
+    ov.setdefault("bus.channel", f"auxhil-bench-{os.getpid()}")
+    config = load_config(None, ov)
+    scenario = load_scenario(DRIVE_CYCLE)
+    rss_before = rss_bytes()
+    daemon = Daemon(config, ecu=scenario, duration_s=seconds, notifier=Notifier({}), status_stream=None)
+    rss_running = [0]
+    original = daemon._beat
+
+    def beat() -> None:
+        original()
+        rss_running[0] = max(rss_running[0], rss_bytes())
+
+    daemon._beat = beat  # type: ignore[method-assign]
+    t0 = time.monotonic()
+    result = daemon.run(install_signals=True)
+    wall = time.monotonic() - t0
+    rss_running[0] = max(rss_running[0], rss_bytes())  # a run shorter than one status interval
+    s = result.stats
+    out: dict[str, Any] = {
+        "frame_budget_us": round(s.budget_us, 3),
+        "frame_compute_us": {
+            "median": s.compute_median_us,
+            "p99": s.compute_p99_us,
+            "max": round(s.compute_max_us, 1),
+        },
+        "p99_share_of_budget": round(s.compute_p99_us / s.budget_us, 4),
+        "lateness_us": {"mean": round(s.lateness_mean_us, 1), "max": round(s.lateness_max_us, 1)},
+        "frames": s.frames,
+        "overruns": s.overruns,
+        "skipped": s.skipped,
+        "seconds": round(wall, 3),
+        "devices": [d.name for d in daemon.plant.devices],
+        "bus": result.bus,
+        "rss_mb": round(rss_running[0] / 2**20, 1),
+        "rss_before_daemon_mb": round(rss_before / 2**20, 1),
+        "histogram_resolution_us": 1.0,
+    }
+    mil = _alternator_mil_cost(config.runtime.frame_s)
+    if mil is not None:
+        out["alternator_mil_0_16ms"] = mil
+    return out
+
+
+def _run(args: argparse.Namespace) -> int:
+    from auxhil.config import parse_override
+    from auxhil.errors import ConfigError
+
+    if not args.seconds > 0:
+        raise ConfigError([f"--seconds: expected a number > 0, but got {args.seconds!r}"])
+    figures = measure(args.seconds, dict(parse_override(s) for s in args.set))
+    if args.json:
+        sys.stdout.write(json.dumps(figures, indent=2) + "\n")
+        return 0
+    c = figures["frame_compute_us"]
+    lines = [
+        f"devices: {', '.join(figures['devices'])}; frames {figures['frames']} in {figures['seconds']} s",
+        f"frame compute: median {c['median']:.0f} us, p99 {c['p99']:.0f} us, max {c['max']:.0f} us "
+        f"(budget {figures['frame_budget_us']:.0f} us, p99 = {100 * figures['p99_share_of_budget']:.1f} %)",
+        f"lateness: mean {figures['lateness_us']['mean']:.0f} us, max {figures['lateness_us']['max']:.0f} us; "
+        f"overruns {figures['overruns']}, skipped {figures['skipped']}",
+        f"resident memory of the running daemon: {figures['rss_mb']} MB",
+    ]
+    if "alternator_mil_0_16ms" in figures:
+        lines.append(f"alternator mil at 0.16 ms: {figures['alternator_mil_0_16ms']}")
+    sys.stdout.write("\n".join(lines) + "\n")
+    return 0

@@ -1,0 +1,112 @@
+"""``auxhil ecu SCENARIO``: the emulated engine ECU (thesis 5.1, the MiL "modelled ECU").
+
+Sends the scenario's inputs as the mapping's command frames at their cycle
+times, in real time on absolute deadlines, on any python-can bus.  It runs
+for the scenario's duration (``--loop``: again and again) or until Ctrl-C /
+SIGTERM.  Frames arriving on its bus (the simulator's) are read and dropped
+so that no receive queue grows.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import signal
+import sys
+import threading
+from pathlib import Path
+from types import FrameType
+
+from auxhil.cli.run import add_bus_arguments, overrides_of
+from auxhil.config import load_config
+
+LOG = logging.getLogger(__name__)
+
+
+def add_subparser(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "ecu",
+        help="emulated ECU: send a scenario's inputs as command frames at their cycle times",
+        description="Play a scenario's inputs onto a bus as the mapping's ECU command frames, in real time.",
+    )
+    p.add_argument("scenario", type=Path, help="scenario YAML file (same format as simulate)")
+    add_bus_arguments(p)
+    p.add_argument("--loop", action="store_true", help="start again at t = 0 when the scenario ends")
+    p.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    import can
+
+    from auxhil.bus.codec import Codec
+    from auxhil.ecu import EcuEmulator
+    from auxhil.plant.plant import build_plant
+    from auxhil.runtime.busio import BusSet
+    from auxhil.runtime.busparams import BusParams
+    from auxhil.runtime.clock import MonotonicClock
+    from auxhil.runtime.loop import FrameLoop
+    from auxhil.scenario import load_scenario
+
+    overrides = overrides_of(args)
+    scenario = load_scenario(args.scenario)
+    if args.config is not None:
+        config = load_config(args.config, overrides)
+    else:
+        config = scenario.config.with_overrides(overrides) if overrides else scenario.config
+    output_names = build_plant(config, "hil").output_names
+    codec = Codec.from_config(config, output_names)
+    ecu = EcuEmulator(scenario, codec)
+    frame_s = config.runtime.frame_s
+    ticks = max(1, round(float(ecu.duration_s) / frame_s))
+    buses = BusSet(config.section("bus", BusParams), tuple(codec.roles), lambda _role: [])
+    buses.open()
+    clock = MonotonicClock(spin_s=config.runtime.spin_s)
+    sent = [0]
+
+    def discard(_msg: can.Message, _now: float, _role: str) -> None:
+        return None
+
+    loop: FrameLoop
+
+    def step(tick: int) -> None:
+        if tick >= ticks and not args.loop:
+            loop.request_stop()
+            return
+        now = clock.now()
+        for port, role in buses.readers:
+            port.drain(discard, now, role, None)
+        by_role = buses.by_role
+        if tick and tick % ticks == 0:
+            ecu.reset()  # --loop: the scenario and its send schedules start again
+        for role, msg in ecu.frames_due(tick % ticks, frame_s):
+            if by_role[role].send(msg, now):
+                sent[0] += 1
+
+    def housekeeping(_tick: int, now: float) -> None:
+        if not buses.up:
+            buses.poll(now)
+
+    loop = FrameLoop(
+        clock, frame_s, step, policy="skip", housekeeping=housekeeping,
+        stats_interval_s=config.runtime.stats_interval_s, name="ecu",
+    )
+
+    def stop(_signum: int, _frame: FrameType | None) -> None:
+        loop.request_stop()
+
+    old = {}
+    if threading.current_thread() is threading.main_thread():
+        old = {s: signal.signal(s, stop) for s in (signal.SIGTERM, signal.SIGINT)}
+    try:
+        stats = loop.run()
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+        buses.close()
+    port = buses.ports[0]
+    sys.stderr.write(
+        f"ecu stopped ({loop.stop_reason}): sent {sent[0]} frames, dropped {sum(p.dropped for p in buses.ports)}, "
+        f"{stats.line()}\n"
+    )
+    LOG.info("ecu: %s rx %d", port.name, port.received)
+    return 0

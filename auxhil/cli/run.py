@@ -1,0 +1,107 @@
+"""``auxhil run``: the HiL daemon (docs/daemon.md).
+
+With no arguments: the shipped parameter file on python-can's ``virtual``
+bus, the built-in ECU emulator playing ``config/scenarios/drive_cycle.yaml``
+in a loop, a one-line status on stderr every second, until Ctrl-C/SIGTERM.
+
+The built-in ECU runs by default only on the ``virtual`` interface (on a
+real or vcan bus the ECU is somebody else); ``--scenario`` turns it on for
+any interface, ``--no-ecu`` turns it off.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from pathlib import Path
+from typing import Any
+
+from auxhil.config import DEFAULT_CONFIG, load_config, parse_override
+from auxhil.errors import AuxhilError, ConfigError
+
+LOG = logging.getLogger(__name__)
+
+#: the drive cycle the built-in ECU plays when no scenario is given
+DRIVE_CYCLE = DEFAULT_CONFIG.parent / "scenarios" / "drive_cycle.yaml"
+
+
+def add_bus_arguments(p: argparse.ArgumentParser) -> None:
+    """``--config``, ``--interface``, ``--channel``, ``--set`` (shared with ``auxhil ecu``)."""
+    p.add_argument("--config", type=Path, help="parameter file (default: the shipped config/default.yaml)")
+    p.add_argument("--interface", help="python-can interface of the main bus (overrides bus.interface)")
+    p.add_argument("--channel", help="its channel, e.g. vcan0 (overrides bus.channel)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="parameter override (repeatable)")
+
+
+def overrides_of(args: argparse.Namespace) -> dict[str, Any]:
+    """The ``--set`` overrides plus ``--interface``/``--channel`` (kept as strings)."""
+    overrides: dict[str, Any] = dict(parse_override(s) for s in args.set)
+    if args.interface:
+        overrides["bus.interface"] = str(args.interface)
+    if args.channel:
+        overrides["bus.channel"] = str(args.channel)
+    return overrides
+
+
+def add_subparser(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "run",
+        help="the real-time HiL daemon (default: virtual bus with the built-in ECU emulator)",
+        description=(
+            "Serve an ECU over CAN: decode its commands, step the device models every frame, send "
+            "torques, currents and status. Without arguments: virtual bus plus the built-in ECU "
+            "emulator playing the bundled drive cycle. Stop with Ctrl-C or SIGTERM; SIGHUP reloads "
+            "the parameter file."
+        ),
+    )
+    add_bus_arguments(p)
+    p.add_argument("--duration", type=float, metavar="S", help="stop after S seconds (default: run until stopped)")
+    p.add_argument(
+        "--record", type=Path, metavar="LOG", help="record every received and sent frame (.asc, .blf, .log, ...)"
+    )
+    p.add_argument("--record-max-bytes", type=int, metavar="N", help="rotate the record at about N bytes")
+    p.add_argument("--scenario", type=Path, help=f"scenario for the built-in ECU (default: {DRIVE_CYCLE.name})")
+    p.add_argument("--no-ecu", action="store_true", help="no built-in ECU emulator (a real or separate ECU talks)")
+    p.add_argument("--ecu-once", action="store_true", help="play the ECU scenario once, then hold silence")
+    p.add_argument("--quiet", action="store_true", help="no live status line on stderr")
+    p.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from auxhil.runtime.busparams import BusParams
+    from auxhil.runtime.daemon import Daemon
+
+    if args.duration is not None and not args.duration > 0:
+        raise ConfigError([f"--duration: expected a number of seconds > 0, but got {args.duration!r}"])
+    if args.scenario is not None and args.no_ecu:
+        raise ConfigError(["--scenario: expected no --no-ecu with it, but got both"])
+    overrides = overrides_of(args)
+    config = load_config(args.config, overrides)
+    bus = config.section("bus", BusParams)
+    scenario = None
+    if not args.no_ecu and (args.scenario is not None or bus.interface == "virtual"):
+        from auxhil.scenario import load_scenario
+
+        scenario = load_scenario(args.scenario or DRIVE_CYCLE)
+    daemon = Daemon(
+        config,
+        config_path=args.config if args.config is not None else DEFAULT_CONFIG,
+        overrides=overrides,
+        ecu=scenario,
+        ecu_loop=not args.ecu_once,
+        record=args.record,
+        record_max_bytes=args.record_max_bytes,
+        duration_s=args.duration,
+        status_stream=None if args.quiet else sys.stderr,
+        summary_stream=sys.stderr,
+    )
+    try:
+        result = daemon.run()
+    except AuxhilError:
+        daemon.close()
+        raise
+    if result.stop_reason == "overrun":
+        sys.stderr.write("error: a frame overran and runtime.overrun_policy is 'stop'\n")
+        return 1
+    return 0

@@ -1,0 +1,234 @@
+"""The LIN voltage regulator: PI on the B+ voltage, PWM duty, LRC, limits, flags.
+
+The semantics of LIN alternator regulators (thesis 2.2.4: the internal
+regulator is subordinate to the engine ECU, which sends it parameters over
+LIN):
+
+* **set point** ``alternator_setpoint_v``: quantised to ``setpoint_step_v``
+  (0.1 V) and clamped to ``[setpoint_min_v, setpoint_max_v]`` (10.6 to
+  16.0 V); each new out-of-range request is counted (``alt_setpoint_clamps``);
+* **load-response control (LRC)**: with a ramp time ``alternator_lrc_s > 0``
+  the duty rises by at most ``h / lrc_s`` per step (0 to 100 % in
+  ``lrc_s``), so after a load increase the torque on the engine rises over
+  that time; decreases are immediate; disabled at rotor speeds above
+  ``lrc_cutoff_rotor_rpm`` (LIN frame 0x29 carries that cut-off too: the bus
+  layer may feed this parameter);
+* **excitation current limit** ``alternator_exc_limit_a``: the duty is
+  capped at the value that holds the field current at the limit (feed
+  forward from ``R_r``), and pulled down further if the measured current
+  exceeds it;
+* **LIN timeout**: when the last master frame is older than
+  ``lin_timeout_s`` (``alternator_lin_age_s``), the regulator falls back to
+  ``default_setpoint_v``, ``default_lrc_s`` and ``default_exc_limit_a`` and
+  raises the timeout flag;
+* **pre-excitation**: below ``mechanical_flag_rotor_rpm`` (no rotation) the
+  duty is held at or below ``preexcitation_duty``;
+* **status** reported back (LIN frame 0x11): the duty (DFM), the field
+  current, and the flags *electrical* (the duty is at its ceiling and the
+  voltage stays more than ``electrical_flag_margin_v`` below the set point
+  for ``electrical_flag_delay_s``), *mechanical* (no rotation: belt or
+  standstill) and *LIN timeout*.  Temperature is not modelled.
+
+The PI acts on the B+ voltage filtered with ``voltage_filter_s`` (in the mil
+model that also removes the six-pulse ripple); its integrator (kept within
+0..1) holds while a limit holds the duty and the error pushes further into
+it, so the ramp and the limits do not wind it up.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+from auxhil.params import Checks
+from auxhil.signals import RAD_S_TO_RPM
+
+
+@dataclass(frozen=True)
+class RegulatorParams:
+    """Section ``regulator``."""
+
+    #: excitation PWM frequency, Hz (thesis 5.2.2: 400 Hz)
+    pwm_frequency_hz: float
+    #: proportional gain, duty per V
+    proportional_gain_per_v: float
+    #: integral gain, duty per (V s)
+    integral_gain_per_v_s: float
+    #: time constant of the voltage measurement filter, s
+    voltage_filter_s: float
+    #: lowest LIN set point, V
+    setpoint_min_v: float
+    #: highest LIN set point, V
+    setpoint_max_v: float
+    #: LIN set-point resolution, V
+    setpoint_step_v: float
+    #: regulation voltage after a LIN timeout, V
+    default_setpoint_v: float
+    #: LRC ramp time after a LIN timeout, s (0 = off)
+    default_lrc_s: float
+    #: excitation current limit after a LIN timeout, A
+    default_exc_limit_a: float
+    #: LIN master frames older than this are a timeout, s
+    lin_timeout_s: float
+    #: LRC is disabled above this rotor speed, rpm
+    lrc_cutoff_rotor_rpm: float
+    #: gain pulling the duty down when the field current exceeds its limit, duty per A
+    exc_limit_gain_per_a: float
+    #: duty ceiling while the rotor does not turn, 0..1
+    preexcitation_duty: float
+    #: below this rotor speed the mechanical (no rotation) flag is raised, rpm
+    mechanical_flag_rotor_rpm: float
+    #: electrical flag: voltage this far below the set point ..., V
+    electrical_flag_margin_v: float
+    #: ... for this long with the duty at its ceiling, s
+    electrical_flag_delay_s: float
+
+    def __post_init__(self) -> None:
+        c = Checks(self)
+        c.in_range("pwm_frequency_hz", 1.0, 100000.0)
+        c.non_negative("proportional_gain_per_v")
+        c.positive("integral_gain_per_v_s")
+        c.positive("voltage_filter_s")
+        c.in_range("setpoint_min_v", 0.0, 30.0)
+        c.in_range("setpoint_max_v", 0.0, 30.0)
+        c.check("setpoint_max_v", self.setpoint_max_v > self.setpoint_min_v, "a value above setpoint_min_v")
+        c.in_range("setpoint_step_v", 0.0, 1.0, low_open=True)
+        c.check("default_setpoint_v",
+                math.isfinite(self.default_setpoint_v)
+                and self.setpoint_min_v <= self.default_setpoint_v <= self.setpoint_max_v,
+                "a voltage within [setpoint_min_v, setpoint_max_v]")
+        c.non_negative("default_lrc_s")
+        c.non_negative("default_exc_limit_a")
+        c.positive("lin_timeout_s")
+        c.non_negative("lrc_cutoff_rotor_rpm")
+        c.non_negative("exc_limit_gain_per_a")
+        c.in_range("preexcitation_duty", 0.0, 1.0)
+        c.non_negative("mechanical_flag_rotor_rpm")
+        c.non_negative("electrical_flag_margin_v")
+        c.non_negative("electrical_flag_delay_s")
+        c.done()
+
+    def quantise(self, request_v: float) -> tuple[float, bool]:
+        """The set point a LIN request gives, and whether it had to be clamped."""
+        step = self.setpoint_step_v
+        q = round(request_v / step) * step
+        lo, hi = self.setpoint_min_v, self.setpoint_max_v
+        if q < lo - 1e-9:
+            return lo, True
+        if q > hi + 1e-9:
+            return hi, True
+        return min(max(q, lo), hi), False
+
+
+class RegulatorState(NamedTuple):
+    #: filtered B+ voltage, V
+    v_meas: float
+    #: PI integrator, duty
+    integral: float
+    #: duty of the last step, 0..1
+    duty: float
+    #: time the electrical-flag condition has held, s
+    electrical_s: float
+    #: number of clamped set-point requests so far
+    clamps: int
+    #: the last set-point request, V (to count each new clamped request once)
+    last_request_v: float
+
+
+class RegulatorOutput(NamedTuple):
+    #: excitation duty, 0..1
+    duty: float
+    #: the set point in force (after clamping or LIN fallback), V
+    setpoint_v: float
+    #: electrical error flag, 0/1
+    flag_electrical: float
+    #: mechanical error flag (no rotation), 0/1
+    flag_mechanical: float
+    #: LIN timeout flag, 0/1
+    flag_lin_timeout: float
+    #: the duty is held by the excitation limit, 0/1
+    exc_limited: float
+
+
+def initial_regulator(p: RegulatorParams, v0: float) -> RegulatorState:
+    return RegulatorState(v0, 0.0, 0.0, 0.0, 0, p.default_setpoint_v)
+
+
+def regulate(
+    p: RegulatorParams,
+    x: RegulatorState,
+    h: float,
+    v_bplus: float,
+    i_f: float,
+    omega_m: float,
+    setpoint_request_v: float,
+    lrc_s: float,
+    exc_limit_a: float,
+    lin_age_s: float,
+    field_resistance_ohm: float,
+    freewheel_drop_v: float,
+) -> tuple[RegulatorState, RegulatorOutput]:
+    """One regulator step: new state and the duty for the coming step."""
+    timeout = lin_age_s > p.lin_timeout_s
+    clamps = x.clamps
+    if timeout or not math.isfinite(setpoint_request_v):
+        v_set = p.default_setpoint_v
+        lrc = p.default_lrc_s
+        limit = p.default_exc_limit_a
+        request = x.last_request_v
+    else:
+        v_set, clamped = p.quantise(setpoint_request_v)
+        if clamped and setpoint_request_v != x.last_request_v:
+            clamps += 1
+        request = setpoint_request_v
+        lrc = lrc_s
+        limit = exc_limit_a
+    alpha = 1.0 - math.exp(-h / p.voltage_filter_s)
+    v_meas = x.v_meas + alpha * (v_bplus - x.v_meas)
+    err = v_set - v_meas
+    raw = p.proportional_gain_per_v * err + x.integral
+    rotor_rpm = omega_m * RAD_S_TO_RPM
+    ceiling = 1.0
+    # excitation current limit: feed forward of the duty that holds i_f at the limit
+    v_on = v_bplus if v_bplus > 0.1 else 0.1
+    cap = (limit * field_resistance_ohm + freewheel_drop_v) / (v_on + freewheel_drop_v)
+    if i_f > limit:
+        cap -= p.exc_limit_gain_per_a * (i_f - limit)
+    cap = 0.0 if cap < 0.0 else cap
+    exc_limited = cap < ceiling
+    if exc_limited:
+        ceiling = cap
+    standstill = rotor_rpm < p.mechanical_flag_rotor_rpm
+    if standstill and p.preexcitation_duty < ceiling:
+        ceiling = p.preexcitation_duty
+    upper = ceiling
+    if lrc > 0.0 and rotor_rpm < p.lrc_cutoff_rotor_rpm:
+        ramp = x.duty + h / lrc
+        upper = min(upper, ramp)
+    duty = raw
+    duty = min(duty, upper)
+    duty = max(duty, 0.0)
+    # conditional integration: hold the integrator while a limit holds the duty and the
+    # error pushes further into it (no wind-up through the LRC ramp or the ceilings)
+    if (duty < raw and err > 0.0) or (duty > raw and err < 0.0):
+        integral = x.integral
+    else:
+        integral = x.integral + p.integral_gain_per_v_s * err * h
+        integral = 0.0 if integral < 0.0 else (1.0 if integral > 1.0 else integral)
+    at_ceiling = duty >= ceiling - 1e-6
+    if at_ceiling and err > p.electrical_flag_margin_v and not standstill:
+        electrical_s = x.electrical_s + h
+    else:
+        electrical_s = 0.0
+    flag_el = electrical_s >= p.electrical_flag_delay_s and electrical_s > 0.0
+    state = RegulatorState(v_meas, integral, duty, electrical_s, clamps, request)
+    out = RegulatorOutput(
+        duty=duty,
+        setpoint_v=v_set,
+        flag_electrical=1.0 if flag_el else 0.0,
+        flag_mechanical=1.0 if standstill else 0.0,
+        flag_lin_timeout=1.0 if timeout else 0.0,
+        exc_limited=1.0 if (exc_limited and duty >= cap - 1e-6) else 0.0,
+    )
+    return state, out

@@ -1,0 +1,127 @@
+"""Receive path: decode to plant units, timeouts and alive counters, LIN age, clamping."""
+
+from __future__ import annotations
+
+import math
+
+import can
+import pytest
+
+from auxhil.bus.codec import DIAG_INPUT_CLAMPED, Codec
+
+from .helpers import frame
+
+H = 0.0016
+
+
+def test_decoded_inputs_equal_the_sent_values_within_quantisation(codec: Codec) -> None:
+    codec.feed(frame(codec, "ECU_EngineData", EngineSpeed=2345.6, EngineTorque=-123.45, EngineData_Alive=1), 0.0)
+    codec.feed(frame(codec, "ECU_AcCommand", AcClutch=1, AcValveDuty=0.4567, AcCommand_Alive=1), 0.0)
+    codec.feed(frame(codec, "LIN_AltControl", AltTargetVoltage=14.1, AltControl_Alive=3), 0.0, role="lin")
+    u = codec.inputs(0.001)
+    assert u["engine_speed_rpm"] == pytest.approx(2345.6, abs=0.25 / 2)  # 0.25 rpm per bit
+    assert u["engine_torque_nm"] == pytest.approx(-123.45, abs=0.1 / 2)
+    assert u["ac_clutch"] == 1.0
+    assert u["ac_duty"] == pytest.approx(0.4567, abs=0.001 / 2)
+    assert u["alternator_setpoint_v"] == pytest.approx(14.1, abs=0.025 / 2)
+    assert u["alternator_lin_age_s"] == pytest.approx(0.001)
+    assert all(isinstance(v, float) and math.isfinite(v) for v in u.values())
+
+
+def test_silent_input_falls_back_after_its_timeout_and_flags(codec: Codec, config) -> None:
+    codec.feed(frame(codec, "ECU_EngineData", EngineSpeed=3000, EngineData_Alive=1), 0.0)
+    timeout = 3 * 0.010
+    assert codec.inputs(timeout - 1e-6)["engine_speed_rpm"] == 3000.0
+    assert "engine_speed_rpm" not in codec.timed_out
+    assert not codec.timeout_flags & codec.timeout_bit("engine_speed_rpm")
+    u = codec.inputs(timeout + 1e-6)
+    assert u["engine_speed_rpm"] == config.inputs.engine_speed_rpm  # the inputs section's value
+    assert "engine_speed_rpm" in codec.timed_out
+    assert codec.timeout_flags & codec.timeout_bit("engine_speed_rpm")
+    # frames again: the flag clears
+    codec.feed(frame(codec, "ECU_EngineData", EngineSpeed=2000, EngineData_Alive=2), 0.05)
+    assert codec.inputs(0.051)["engine_speed_rpm"] == 2000.0
+    assert not codec.timeout_flags & codec.timeout_bit("engine_speed_rpm")
+
+
+def test_configured_fallback_value_is_used(config, plant_outputs) -> None:
+    cfg = config.with_overrides({"mapping.inputs.pump_valve_duty.fallback": 1.0})
+    codec = Codec.from_config(cfg, plant_outputs)
+    assert codec.inputs(1.0)["pump_valve_duty"] == 1.0
+
+
+def test_frozen_alive_counter_times_out_although_frames_keep_coming(codec: Codec, config) -> None:
+    for k in range(40):  # every 10 ms for 0.4 s, counter stuck at 5, a changed speed
+        codec.feed(frame(codec, "ECU_EngineData", EngineSpeed=1000 + k, EngineData_Alive=5), k * 0.010)
+    u = codec.inputs(0.40)
+    assert u["engine_speed_rpm"] == config.inputs.engine_speed_rpm
+    assert "engine_speed_rpm" in codec.timed_out
+    assert codec.counters.stale_alive == 39
+    assert codec.counters.accepted == 1
+
+
+def test_incrementing_alive_counter_keeps_the_input_fresh(codec: Codec) -> None:
+    for k in range(40):
+        codec.feed(frame(codec, "ECU_EngineData", EngineSpeed=1000 + k, EngineData_Alive=k % 16), k * 0.010)
+    assert codec.inputs(0.395)["engine_speed_rpm"] == 1039.0
+    assert "engine_speed_rpm" not in codec.timed_out
+
+
+def test_lin_inputs_hold_their_last_value_and_report_their_age(codec: Codec, config) -> None:
+    codec.feed(frame(codec, "LIN_AltControl", AltTargetVoltage=13.5, AltControl_Alive=1), 1.0, role="lin")
+    u = codec.inputs(3.0)  # long after the 60 ms timeout
+    assert u["alternator_setpoint_v"] == pytest.approx(13.5, abs=0.0125)  # held, the regulator times out itself
+    assert u["alternator_lin_age_s"] == pytest.approx(2.0)
+    assert "alternator_setpoint_v" in codec.timed_out  # still reported
+
+
+def test_lin_age_counts_from_start_when_no_master_frame_came(codec: Codec, config) -> None:
+    codec.inputs(10.0)
+    u = codec.inputs(10.5)
+    assert u["alternator_lin_age_s"] == pytest.approx(0.5)
+    assert u["alternator_setpoint_v"] == config.inputs.alternator_setpoint_v
+
+
+def test_out_of_range_value_is_clamped_counted_and_flagged(codec: Codec) -> None:
+    msg = codec.message("ECU_EngineData")
+    raw = msg.encode({"EngineSpeed": 0, "EngineTorque": 0, "EngineData_Alive": 1}, scaling=True)
+    data = bytearray(raw)
+    data[0] = data[1] = 0xFF  # raw 65535 = 16383.75 rpm, beyond the DBC's 8000
+    codec.feed(can.Message(arbitration_id=msg.frame_id, is_extended_id=False, data=data), 0.0)
+    assert codec.inputs(0.0)["engine_speed_rpm"] == 8000.0
+    assert codec.counters.clamped == 1
+    assert codec.counters.clamped_by_input == {"engine_speed_rpm": 1}
+    assert codec._diag_flags & DIAG_INPUT_CLAMPED
+
+
+def test_physical_range_is_tighter_than_the_dbc_range(config, plant_outputs) -> None:
+    """A factor maps the signal beyond the physical range: the physical limit clamps."""
+    cfg = config.with_overrides({"mapping.inputs.ac_duty.factor": 2.0})  # duty 0.7 -> 1.4 -> clamped to 1
+    codec = Codec.from_config(cfg, plant_outputs)
+    codec.feed(frame(codec, "ECU_AcCommand", AcValveDuty=0.7, AcCommand_Alive=1), 0.0)
+    assert codec.inputs(0.0)["ac_duty"] == 1.0
+    assert codec.counters.clamped_by_input == {"ac_duty": 1}
+
+
+@pytest.mark.parametrize(
+    ("kind", "make"),
+    [
+        ("error_frames", lambda f: can.Message(is_error_frame=True, arbitration_id=f.arbitration_id)),
+        ("remote", lambda f: can.Message(is_remote_frame=True, arbitration_id=f.arbitration_id, dlc=8, is_extended_id=False)),
+        ("wrong_length", lambda f: can.Message(arbitration_id=f.arbitration_id, data=bytes(f.data[:5]), is_extended_id=False)),
+        ("fd_on_classic", lambda f: can.Message(arbitration_id=f.arbitration_id, data=f.data, is_fd=True, is_extended_id=False)),
+        ("unknown_id", lambda f: can.Message(arbitration_id=0x7AB, data=f.data, is_extended_id=False)),
+        ("unknown_id", lambda f: can.Message(arbitration_id=f.arbitration_id, data=f.data, is_extended_id=True)),
+    ],
+)
+def test_each_malformed_kind_is_counted_and_ignored(codec: Codec, kind: str, make) -> None:
+    good = frame(codec, "ECU_EngineData", EngineSpeed=1234, EngineData_Alive=1)
+    codec.feed(make(good), 0.0)
+    assert getattr(codec.counters, kind) == 1
+    assert codec.counters.accepted == 0
+    assert "engine_speed_rpm" in codec.timed_out or codec.inputs(0.0)["engine_speed_rpm"] != 1234
+
+
+def test_lin_frame_on_the_wrong_role_is_an_unknown_id(codec: Codec) -> None:
+    codec.feed(frame(codec, "LIN_AltControl", AltTargetVoltage=15.0, AltControl_Alive=1), 0.0, role="main")
+    assert codec.counters.unknown_id == 1

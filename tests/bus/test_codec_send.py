@@ -1,0 +1,139 @@
+"""Send path: cycle grid without drift, alive counters, non-finite values refused, status content."""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+
+import pytest
+
+from auxhil.bus.codec import Codec, CycleGrid, SimStatus, encode_checked
+from auxhil.errors import CodecError
+
+H = 0.0016
+
+
+def _outputs(codec: Codec, value: float = 1.0) -> dict[str, float]:
+    return {name: value for name in codec.output_names}
+
+
+def test_each_message_is_sent_at_its_cycle_time_over_simulated_time(codec: Codec) -> None:
+    """10 s of ticks: a 10 ms message 1000 times, 20 ms 500, 100 ms 100 (plus the one at t = 0)."""
+    counts: Counter[str] = Counter()
+    n = round(10.0 / H)
+    outs = _outputs(codec)
+    for tick in range(n):
+        for _role, msg in codec.frames_due(tick, H, outs, SimStatus()):
+            counts[codec_name(codec, msg)] += 1
+    for tx in codec.sent_messages:
+        cycle_s = tx.message.cycle_time / 1000.0
+        assert counts[tx.message.name] == math.ceil(n * H / cycle_s - 1e-9), tx.message.name
+
+
+def codec_name(codec: Codec, msg) -> str:
+    return next(t.message.name for t in codec.sent_messages if t.message.frame_id == msg.arbitration_id)
+
+
+@pytest.mark.parametrize("cycle_ms", [10, 20, 50, 100, 1000])
+def test_cycle_grid_does_not_drift_over_an_hour(cycle_ms: int) -> None:
+    """The n-th send is at the first tick at or after n x cycle, also after an hour of 1.6 ms ticks."""
+    grid = CycleGrid(cycle_ms / 1000.0)
+    frame_ns = 1_600_000
+    hour_ticks = round(3600 / H)
+    sends = [tick for tick in range(hour_ticks + 1) if grid.due(tick, frame_ns)]
+    cycle_ns = cycle_ms * 1_000_000
+    assert len(sends) == hour_ticks * frame_ns // cycle_ns + 1
+    n = len(sends) - 1
+    assert sends[n] == -(-n * cycle_ns // frame_ns)  # ceil(n C / F): exact, no accumulated error
+    late = max(t * frame_ns - i * cycle_ns for i, t in enumerate(sends))
+    assert 0 <= late < frame_ns  # each send within one frame after its grid point
+
+
+def test_a_skipped_tick_sends_once_not_a_burst() -> None:
+    grid = CycleGrid(0.010)
+    assert grid.due(0, 1_600_000)
+    assert [grid.due(t, 1_600_000) for t in (100,)] == [True]  # 160 ms later: one send
+    assert not grid.due(101, 1_600_000)
+
+
+def test_alive_counter_increments_by_one_per_send_and_wraps(codec: Codec) -> None:
+    msg_db = codec.message("SIM_Torques")
+    seen = []
+    outs = _outputs(codec)
+    for tick in range(200):
+        for _role, msg in codec.frames_due(tick, H, outs, SimStatus()):
+            if msg.arbitration_id == msg_db.frame_id:
+                seen.append(msg_db.decode(msg.data)["Torques_Alive"])
+    assert len(seen) > 17
+    assert seen == [i % 16 for i in range(len(seen))]
+
+
+def test_encoded_outputs_decode_to_the_plant_values_within_quantisation(codec: Codec) -> None:
+    outs = _outputs(codec, 0.0)
+    outs.update(pump_torque_nm=12.345, crank_load_torque_nm=-45.67, battery_voltage_v=13.987, pump_pressure_bar=87.6)
+    frames = {m.arbitration_id: m for _r, m in codec.frames_due(0, H, outs, SimStatus())}
+    torques = codec.message("SIM_Torques").decode(frames[codec.message("SIM_Torques").frame_id].data)
+    assert torques["PumpTorque"] == pytest.approx(12.345, abs=0.01)  # 0.02 Nm per bit
+    assert torques["CrankLoadTorque"] == pytest.approx(-45.67, abs=0.01)
+    elec = codec.message("SIM_Electrical").decode(frames[codec.message("SIM_Electrical").frame_id].data)
+    assert elec["BatteryVoltage"] == pytest.approx(13.987, abs=0.0005)
+    pump = codec.message("SIM_Pump").decode(frames[codec.message("SIM_Pump").frame_id].data)
+    assert pump["PumpPressure"] == pytest.approx(87.6, abs=0.0025)
+
+
+def test_non_finite_output_is_replaced_by_the_last_value_and_counted(codec: Codec) -> None:
+    outs = _outputs(codec, 0.0)
+    outs["pump_torque_nm"] = 10.0
+    codec.frames_due(0, H, outs, SimStatus())
+    outs["pump_torque_nm"] = math.nan
+    outs["crank_load_torque_nm"] = math.inf
+    frames = {m.arbitration_id: m for _r, m in codec.frames_due(7, H, outs, SimStatus())}
+    tq = codec.message("SIM_Torques")
+    decoded = tq.decode(frames[tq.frame_id].data)
+    assert decoded["PumpTorque"] == pytest.approx(10.0)
+    assert decoded["CrankLoadTorque"] == 0.0
+    assert codec.counters.non_finite_outputs == 2
+
+
+def test_out_of_range_output_is_clamped_to_the_signal(codec: Codec) -> None:
+    outs = _outputs(codec, 0.0)
+    outs["pump_torque_nm"] = 1e6
+    frames = {m.arbitration_id: m for _r, m in codec.frames_due(0, H, outs, SimStatus())}
+    tq = codec.message("SIM_Torques")
+    assert tq.decode(frames[tq.frame_id].data)["PumpTorque"] == 320.0
+    assert codec.counters.output_clamped >= 1
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+def test_encoding_a_non_finite_value_raises(codec: Codec, bad: float) -> None:
+    msg = codec.message("SIM_Torques")
+    values = {s.name: 0.0 for s in msg.signals}
+    values["AcTorque"] = bad
+    with pytest.raises(CodecError, match="AcTorque"):
+        encode_checked(msg, values)
+    tx = next(t for t in codec.sent_messages if t.message.name == "SIM_Torques")
+    vec = tx.base.copy()
+    vec[0] = bad
+    with pytest.raises(CodecError):
+        tx.encode(vec)
+
+
+def test_status_carries_overruns_worst_time_faults_and_timeouts(codec: Codec) -> None:
+    codec.inputs(1.0)  # nothing received: every input timed out
+    status = SimStatus(overruns=70000, worst_compute_us=123.4, fault_flags=0b101, bus_errors=300)
+    frames = {m.arbitration_id: m for _r, m in codec.frames_due(0, H, _outputs(codec), status)}
+    st = codec.message("SIM_Status")
+    decoded = st.decode(frames[st.frame_id].data)
+    assert decoded["OverrunCount"] == 65535  # saturating
+    assert decoded["WorstComputeTime"] == 123
+    assert decoded["FaultFlags"] == 0b101
+    assert decoded["TimeoutFlags"] == (1 << len(codec.input_names)) - 1
+    diag = codec.message("SIM_Diagnostics")
+    d = diag.decode(frames[diag.frame_id].data)
+    assert d["BusErrorCount"] == 300 % 256  # free-running modulo 256
+
+
+def test_lin_status_goes_to_the_lin_role(codec: Codec) -> None:
+    roles = {m.arbitration_id: r for r, m in codec.frames_due(0, H, _outputs(codec), SimStatus())}
+    assert roles[codec.message("LIN_AltStatus").frame_id] == "lin"
+    assert roles[codec.message("SIM_Torques").frame_id] == "main"

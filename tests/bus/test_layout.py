@@ -1,0 +1,90 @@
+"""FrameLayout packs and unpacks exactly as cantools does, for every message of two databases."""
+
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+
+import cantools
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from auxhil.bus.codec import FrameLayout, signal_limits
+
+DBC = Path(__file__).resolve().parents[2] / "dbc"
+
+
+def _messages(path: Path) -> list:
+    return [m for m in cantools.database.load_file(str(path)).messages if FrameLayout(m, []).fast]
+
+
+def _all(paths: list[Path]) -> list:
+    return [m for p in paths for m in _messages(p)]
+
+
+OWN = _all([DBC / "auxhil.dbc", DBC / "auxhil_lin.dbc"])
+
+
+@functools.lru_cache(maxsize=1)
+def _ford(shared: Path) -> list:
+    return [m for m in _messages(shared / "oem-dbc" / "ford_lincoln_base_pt.dbc") if m.length <= 8][:120]
+
+
+def _check_unpack(message, data: bytes) -> None:
+    names = [s.name for s in message.signals]
+    layout = FrameLayout(message, names)
+    assert layout.fast
+    expected = message.decode(data, decode_choices=False, scaling=True)
+    got = layout.unpack(data)
+    for name, value in zip(names, got):
+        assert value == pytest.approx(float(expected[name]), rel=1e-12, abs=1e-12), name
+
+
+@pytest.mark.parametrize("message", OWN, ids=lambda m: m.name)
+@settings(max_examples=15, deadline=None)
+@given(seed=st.binary(min_size=64, max_size=64))
+def test_unpack_equals_cantools_on_own_databases(message, seed: bytes) -> None:
+    _check_unpack(message, seed[: message.length])
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_unpack_and_pack_equal_cantools_on_the_ford_database(shared_reference: Path, data: st.DataObject) -> None:
+    """Motorola (big-endian) and Intel signals of a real OEM database."""
+    messages = _ford(shared_reference)
+    message = data.draw(st.sampled_from(messages))
+    payload = data.draw(st.binary(min_size=message.length, max_size=message.length))
+    _check_unpack(message, payload)
+    names = [s.name for s in message.signals]
+    decoded = message.decode(payload, decode_choices=False, scaling=True)
+    values = [float(decoded[n]) for n in names]
+    assert FrameLayout(message, names).pack(values) == message.encode(
+        dict(zip(names, values)), scaling=True, padding=False, strict=False
+    )
+
+
+@pytest.mark.parametrize("message", OWN, ids=lambda m: m.name)
+@settings(max_examples=15, deadline=None)
+@given(data=st.data())
+def test_pack_equals_cantools_on_own_databases(message, data: st.DataObject) -> None:
+    names = [s.name for s in message.signals]
+    values = []
+    for sig in message.signals:
+        lo, hi = signal_limits(sig)
+        values.append(data.draw(st.floats(min_value=lo, max_value=hi, allow_nan=False)))
+    expected = message.encode(dict(zip(names, values)), scaling=True, padding=False, strict=False)
+    assert FrameLayout(message, names).pack(values) == expected
+
+
+@pytest.mark.parametrize(
+    ("signal", "low", "high"),
+    [
+        ("EngineSpeed", 0.0, 8000.0),  # DBC range inside the 16-bit raw range 0..16383.75
+        ("EngineTorque", -500.0, 1500.0),  # signed
+    ],
+)
+def test_signal_limits_are_the_dbc_range_within_the_raw_range(signal: str, low: float, high: float) -> None:
+    db = cantools.database.load_file(str(DBC / "auxhil.dbc"))
+    sig = db.get_message_by_name("ECU_EngineData").get_signal_by_name(signal)
+    assert signal_limits(sig) == (low, high)

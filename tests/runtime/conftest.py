@@ -1,0 +1,52 @@
+"""Helpers of the runtime tests: parameter files in tmp, the bus double."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+from typing import Any
+
+import pytest
+import yaml
+
+from auxhil.config import DEFAULT_CONFIG
+
+_HERE = Path(__file__).resolve().parent
+
+
+def _load_double() -> Any:
+    if "busdouble" in sys.modules:
+        return sys.modules["busdouble"]
+    spec = importlib.util.spec_from_file_location("busdouble", _HERE / "busdouble.py")
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules["busdouble"] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture
+def busdouble() -> Any:
+    """The module with FailingBus and Opener."""
+    return _load_double()
+
+
+def write_config(path: Path, changes: dict[str, Any] | None = None) -> Path:
+    """The shipped parameter file at ``path`` (database paths made absolute), dotted ``changes`` applied."""
+    data = yaml.safe_load(DEFAULT_CONFIG.read_text(encoding="utf-8"))
+    base = DEFAULT_CONFIG.parent
+    data["mapping"]["databases"] = [str((base / p).resolve()) for p in data["mapping"]["databases"]]
+    for dotted, value in (changes or {}).items():
+        node = data
+        *head, last = dotted.split(".")
+        for k in head:
+            node = node[k]
+        node[last] = value
+    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    return path
+
+
+@pytest.fixture
+def config_file(tmp_path: Path) -> Path:
+    return write_config(tmp_path / "params.yaml")

@@ -1,0 +1,161 @@
+"""Bus ports: bounded drain, send failures counted and dropped, lost interface reopened with backoff."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import can
+import pytest
+
+from auxhil.errors import BusError
+from auxhil.runtime.busio import BusPort, BusSet
+from auxhil.runtime.busparams import BusParams
+
+_spec = importlib.util.spec_from_file_location("busdouble", Path(__file__).with_name("busdouble.py"))
+assert _spec is not None and _spec.loader is not None
+busdouble = importlib.util.module_from_spec(_spec)
+sys.modules["busdouble"] = busdouble
+_spec.loader.exec_module(busdouble)
+
+
+def params(**kw: object) -> BusParams:
+    base: dict[str, object] = {
+        "interface": "virtual",
+        "channel": "t",
+        "bitrate": 500000,
+        "lin_interface": None,
+        "lin_channel": None,
+        "drain_max_frames": 4,
+        "send_retries": 1,
+        "lost_after_failures": 3,
+        "reopen_backoff_s": 0.1,
+        "reopen_backoff_max_s": 0.4,
+    }
+    base.update(kw)
+    return BusParams(**base)  # type: ignore[arg-type]
+
+
+def collect() -> tuple[list, object]:
+    got: list[tuple[int, float, str]] = []
+
+    def feed(msg: can.Message, now: float, role: str) -> None:
+        got.append((msg.arbitration_id, now, role))
+
+    return got, feed
+
+
+def test_drain_is_bounded_per_frame() -> None:
+    opener = busdouble.Opener()
+    port = BusPort("main", "double", "x", params(), opener=opener)
+    port.open()
+    for i in range(10):
+        opener.current.inject(can.Message(arbitration_id=i))
+    got, feed = collect()
+    recorded: list[can.Message] = []
+    assert port.drain(feed, 1.0, "main", recorded.append) == 4
+    assert port.drain(feed, 2.0, "main", None) == 4
+    assert port.drain(feed, 3.0, "main", None) == 2
+    assert [g[0] for g in got] == list(range(10))
+    assert len(recorded) == 4
+    assert port.received == 10
+    port.close()
+
+
+def test_failed_send_is_retried_then_dropped_and_counted() -> None:
+    opener = busdouble.Opener()
+    port = BusPort("main", "double", "x", params(send_retries=1), opener=opener)
+    port.open()
+    bus = opener.current
+    bus.fail_sends = 1  # first attempt fails, the retry goes through
+    assert port.send(can.Message(arbitration_id=1), 0.0)
+    bus.fail_sends = 2  # both attempts fail: dropped
+    assert not port.send(can.Message(arbitration_id=2), 0.0)
+    assert [m.arbitration_id for m in bus.sent] == [1]
+    assert port.send_failures == 3
+    assert port.dropped == 1
+    assert port.sent == 1
+    assert port.up  # one dropped message does not lose the interface
+    port.close()
+
+
+def test_lost_interface_is_reopened_with_exponential_backoff() -> None:
+    opener = busdouble.Opener()
+    port = BusPort("main", "double", "x", params(lost_after_failures=3), opener=opener)
+    port.open()
+    opener.current.fail_sends = 10**6
+    for k in range(3):
+        assert not port.send(can.Message(arbitration_id=k), 10.0)
+    assert not port.up and port.losses == 1
+    assert opener.buses[0]._is_shutdown
+    assert not port.send(can.Message(arbitration_id=9), 10.0)  # while down: dropped, never raises
+    assert port.dropped == 4
+    opener.fail_opens = 2
+    assert not port.poll(10.05)  # before the first backoff (0.1 s): no attempt
+    assert port.reopen_attempts == 0
+    assert not port.poll(10.1)  # attempt 1 fails -> backoff 0.2
+    assert not port.poll(10.25)  # too early
+    assert not port.poll(10.31)  # attempt 2 fails -> backoff 0.4 (the maximum)
+    assert not port.poll(10.69)
+    assert port.poll(10.72)  # attempt 3 succeeds
+    assert port.reopen_attempts == 3 and port.reopens == 1
+    assert port.send(can.Message(arbitration_id=5), 10.7)
+    assert [m.arbitration_id for m in opener.current.sent] == [5]
+    port.close()
+
+
+def test_receive_error_loses_the_interface_and_keeps_what_was_read() -> None:
+    opener = busdouble.Opener()
+    port = BusPort("main", "double", "x", params(), opener=opener)
+    port.open()
+    opener.current.fail_recv = True
+    _, feed = collect()
+    assert port.drain(feed, 0.0, "main", None) == 0
+    assert not port.up and port.recv_errors == 1
+    assert port.drain(feed, 0.0, "main", None) == 0  # down: nothing, no exception
+    assert port.poll(1.0)
+    port.close()
+
+
+def test_first_open_failure_is_a_bus_error() -> None:
+    opener = busdouble.Opener()
+    opener.fail_opens = 1
+    port = BusPort("main", "double", "x", params(), opener=opener)
+    with pytest.raises(BusError, match=r"bus.main: expected to open python-can interface 'double'"):
+        port.open()
+
+
+def test_software_filtered_bus_drops_its_filters_so_the_drain_sees_everything() -> None:
+    # python-can's software filter makes recv(0) report "empty" after one unmatched frame;
+    # a virtual bus therefore gets no filters and the codec drops unknown ids.
+    filters = [{"can_id": 0x100, "can_mask": 0x7FF, "extended": False}]
+    port = BusPort("main", "virtual", "swfilter", params(), filters=filters)
+    port.open()
+    assert not port.kernel_filtered
+    with can.Bus(interface="virtual", channel="swfilter") as ecu:
+        for arb in (0x300, 0x301, 0x100):
+            ecu.send(can.Message(arbitration_id=arb))
+        _, feed = collect()
+        assert port.drain(feed, 0.0, "main", None) == 3
+    port.close()
+
+
+def test_lin_role_gets_its_own_port_when_configured() -> None:
+    opener = busdouble.Opener()
+    filters = {"main": [{"can_id": 0x100, "can_mask": 0x7FF}], "lin": [{"can_id": 0x29, "can_mask": 0x3F}]}
+    shared = BusSet(params(), ("main", "lin"), filters.__getitem__, opener)
+    assert len(shared.ports) == 1 and shared.by_role["lin"] is shared.by_role["main"]
+    assert shared.ports[0].filters == filters["main"] + filters["lin"]
+    lin = params(lin_interface="socketcan", lin_channel="sllin0")
+    split = BusSet(lin, ("main", "lin"), filters.__getitem__, opener)
+    assert [p.name for p in split.ports] == ["main", "lin"]
+    assert split.by_role["lin"].channel == "sllin0"
+    assert split.by_role["lin"].filters == filters["lin"]
+
+
+def test_bus_params_refuse_half_a_lin_interface() -> None:
+    from auxhil.params import ParameterError
+
+    with pytest.raises(ParameterError, match="lin_channel"):
+        params(lin_interface="socketcan")

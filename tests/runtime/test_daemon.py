@@ -1,0 +1,152 @@
+"""The daemon in-process on a virtual bus and a fake clock: cycles, outputs, status, timeouts, bus faults."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import can
+import pytest
+
+from auxhil.config import load_config
+from auxhil.runtime.clock import FakeClock
+from auxhil.runtime.daemon import Daemon
+from auxhil.runtime.notify import Notifier
+from auxhil.testing import SimHarness
+
+FRAME = 0.0016
+
+
+def _harness(**overrides: Any) -> SimHarness:
+    return SimHarness(overrides=overrides or None)
+
+
+def test_cyclic_messages_arrive_at_their_cycle_times_over_simulated_time() -> None:
+    with _harness() as sim:
+        seconds = 2.0
+        sim.run_for(seconds)
+        frames = round(seconds / FRAME)
+        for tx in sim.codec.sent_messages:
+            cycle_s = tx.message.cycle_time / 1000.0
+            # sent on the first frame at or after each multiple of the cycle, frame 0 included
+            expected = math.floor((frames - 1) * FRAME / cycle_s + 1e-9) + 1
+            assert sim.ecu.received.get(tx.message.name, 0) == pytest.approx(expected, abs=1), tx.message.name
+
+
+def test_decoded_outputs_equal_the_plant_outputs_within_quantisation() -> None:
+    with _harness() as sim:
+        sim.ecu.set(engine_speed_rpm=2400, ac_clutch=1, ac_duty=0.6, pump_valve_duty=0.3, steering_torque_nm=3.0)
+        sim.run_for(0.5)
+        # the frame sent at the last frame carries that frame's outputs; compare the 10 ms messages
+        sim.run_for(0.0016 * 6)  # land on a frame where SIM_Torques was just sent
+        checked = 0
+        for tx in sim.codec.sent_messages:
+            if tx.kind != "outputs" or tx.message.cycle_time != 10:
+                continue
+            for slot in tx.slots:
+                got = sim.ecu.values.get(slot.output)
+                if got is None:
+                    continue
+                sig = tx.message.get_signal_by_name(slot.signal)
+                # the message was encoded at most one 10 ms cycle ago: compare against the plant's
+                # value then, which the plant's outputs of the latest frame approach at steady state
+                want = min(max(sim.outputs[slot.output], sig.minimum), sig.maximum)
+                assert got == pytest.approx(want, abs=abs(sig.scale) + 1e-3 * abs(want)), slot.output
+                checked += 1
+        assert checked >= 3
+
+
+def test_commanded_engine_speed_reaches_the_plant_and_comes_back() -> None:
+    with _harness() as sim:
+        sim.ecu.set(engine_speed_rpm=3100)
+        rpm = sim.wait_until("engine_speed_rpm", lambda v: abs(v - 3100) < 1, timeout_s=1.0)
+        assert rpm == pytest.approx(3100, abs=1)
+
+
+def test_silent_sender_times_out_falls_back_and_flags_sim_status() -> None:
+    with _harness() as sim:
+        default_rpm = sim.config.inputs.engine_speed_rpm
+        sim.ecu.set(engine_speed_rpm=2600)
+        sim.run_for(0.3)
+        assert sim.outputs["engine_speed_rpm"] == pytest.approx(2600, abs=1)
+        assert int(sim.ecu.values["TimeoutFlags"]) & sim.codec.timeout_bit("engine_speed_rpm") == 0
+        sim.ecu.silence("engine_speed_rpm")
+        sim.run_for(0.3)  # timeout: 3 x the 10 ms cycle
+        assert sim.outputs["engine_speed_rpm"] == pytest.approx(default_rpm, abs=1)
+        assert int(sim.ecu.values["TimeoutFlags"]) & sim.codec.timeout_bit("engine_speed_rpm")
+
+
+def test_alive_counter_of_every_simulator_message_increments() -> None:
+    with _harness() as sim:
+        seen: dict[str, list[int]] = {}
+        for _ in range(40):
+            sim.run_for(0.01)
+            for tx in sim.codec.sent_messages:
+                if tx.alive is not None and tx.alive.name in sim.ecu.values:
+                    seen.setdefault(tx.message.name, []).append(int(sim.ecu.values[tx.alive.name]))
+        assert seen
+        for name, values in seen.items():
+            distinct = sorted(set(values))
+            assert len(distinct) >= 3, name
+
+
+def test_overruns_and_worst_compute_time_reach_sim_status() -> None:
+    with _harness() as sim:
+        sim.run_for(0.2)
+        plant_step = sim.daemon.plant.step
+        clock = sim.clock
+
+        def slow_step(inputs: dict[str, float]) -> dict[str, float]:
+            clock.advance(2.5 * FRAME)  # a frame computing 2.5 frames long
+            return plant_step(inputs)
+
+        sim.daemon.plant.step = slow_step  # type: ignore[method-assign]
+        sim.step(1)
+        sim.daemon.plant.step = plant_step  # type: ignore[method-assign]
+        sim.run_for(0.3)
+        stats = sim.daemon.loop.stats
+        assert stats.compute_overruns == 1 and stats.skipped == 2
+        assert sim.ecu.values["OverrunCount"] == 1
+        # WorstComputeTime is the worst since the previous status refresh: back to ~0 on a fake clock
+        assert sim.ecu.values["WorstComputeTime"] == 0
+
+
+def test_plant_keeps_its_frame_while_the_bus_is_lost_and_reopened(busdouble: Any) -> None:
+    opener = busdouble.Opener()
+    config = load_config(None, {"bus.lost_after_failures": 5, "bus.reopen_backoff_s": 0.05})
+    clock = FakeClock()
+    daemon = Daemon(config, clock=clock, opener=opener, notifier=Notifier({}))
+    try:
+        daemon.step_frames(100)
+        first = opener.current
+        sent_before = len(first.sent)
+        assert sent_before > 0
+        first.fail_sends = 10**9  # the interface stops taking frames
+        tick0 = daemon.plant.tick
+        daemon.step_frames(200)
+        port = daemon.buses.ports[0]
+        assert port.losses == 1
+        assert port.reopens >= 1  # reopened after the backoff, on a fresh bus
+        assert opener.current is not first
+        assert len(opener.current.sent) > 0
+        assert daemon.plant.tick == tick0 + 200  # the plant stepped every frame meanwhile
+        assert daemon.loop.stats.overruns == 0
+        assert daemon.status.bus_errors == port.errors > 0
+    finally:
+        daemon.close()
+
+
+def test_received_frames_go_through_the_codec_and_unknown_ids_are_counted(busdouble: Any) -> None:
+    opener = busdouble.Opener()
+    config = load_config()
+    daemon = Daemon(config, clock=FakeClock(), opener=opener, notifier=Notifier({}))
+    try:
+        daemon.step_frames(1)
+        for i in range(700):  # more than one frame's drain cap (512)
+            opener.current.inject(can.Message(arbitration_id=0x7A0 + (i % 3), data=bytes(8)))
+        daemon.step_frames(1)
+        assert daemon.codec.counters.unknown_id == 512
+        daemon.step_frames(1)
+        assert daemon.codec.counters.unknown_id == 700
+    finally:
+        daemon.close()
