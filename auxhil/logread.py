@@ -200,8 +200,7 @@ class LogSource:
         offset = header_size
         count = 0
         while True:
-            fh = self.path.open("rb", buffering=1 << 16)
-            stream = _Spliced(fh, header, offset)
+            stream = _Spliced(self.path.open("rb", buffering=1 << 16), header, offset)
             try:
                 reader = self._cls(stream)
             except Exception as err:
@@ -239,7 +238,9 @@ class LogSource:
         try:
             reader = can.LogReader(str(self.path))
         except ImportError as err:
-            raise LogError(f"{self.path}: expected the mf4 extra to read {self.suffix} (pip install 'auxhil[mf4]')") from err
+            raise LogError(
+                f"{self.path}: expected the mf4 extra to read {self.suffix} (pip install 'auxhil[mf4]')"
+            ) from err
         except Exception as err:
             raise LogError(f"{self.path}: record 0: expected a readable {self.suffix} file, but got {err}") from err
         try:

@@ -2,7 +2,7 @@
 
 The daemon runs in real time with the built-in ECU (drive cycle).  The flood
 of unrelated ids (0x500..0x53F, 8 bytes) is put on the bus between frames,
-``rate * frame_s`` frames each time, from the daemon's own thread: the cost
+as many as the elapsed time at ``--rate`` asks for, from the daemon's own thread: the cost
 of *sending* the flood is then not charged to the simulator's frame, as with
 a flood from another node on a real bus (``--thread`` floods from a second
 thread instead, which also competes for the GIL).  An observer on the same
@@ -15,6 +15,7 @@ cycle time under load.
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import os
 import statistics
@@ -52,6 +53,7 @@ def main() -> int:
     flood_msgs = [can.Message(arbitration_id=0x500 + i, data=bytes([i]) * 8) for i in range(64)]
     sent = [0]
     owed = [0.0]
+    last = [0.0]
     stamps: list[float] = []
     stop = threading.Event()
 
@@ -68,7 +70,9 @@ def main() -> int:
     def housekeeping(tick: int, now: float) -> None:
         original(tick, now)
         if not args.thread:
-            owed[0] += per_frame
+            # by elapsed time, so that skipped frames do not thin the flood
+            owed[0] += args.rate * (now - last[0]) if last[0] else per_frame
+            last[0] = now
             n = int(owed[0])
             owed[0] -= n
             send = flood_bus.send
@@ -107,7 +111,7 @@ def main() -> int:
         observer.shutdown()
     wall = time.monotonic() - t0
     s = result.stats
-    intervals = [(b - a) * 1e3 for a, b in zip(stamps, stamps[1:])]
+    intervals = [(b - a) * 1e3 for a, b in itertools.pairwise(stamps)]
     figures = {
         "seconds": round(wall, 2),
         "flood_frames_sent": sent[0],

@@ -194,7 +194,7 @@ regulator:
   integral_gain_per_v_s: 4.0             # duty/(V s); estimate: see proportional_gain_per_v
   voltage_filter_s: 0.0025               # s; estimate: one PWM period, removes the six-pulse ripple
   setpoint_min_v: 10.6                   # V; LIN alternator regulators: set point range 10.6-16.0 V (DESIGN.md)
-  setpoint_max_v: 16.0                   # V; see setpoint_min_v
+  setpoint_max_v: 16.0                   # V; LIN alternator regulators: set point range 10.6-16.0 V (DESIGN.md)
   setpoint_step_v: 0.1                   # V; LIN alternator regulators: 0.1 V resolution
   default_setpoint_v: 13.5               # V; estimate: typical fallback regulation voltage after a LIN timeout
   default_lrc_s: 0.0                     # s; estimate: LRC off in fallback mode
@@ -204,8 +204,8 @@ regulator:
   exc_limit_gain_per_a: 0.2              # duty/A; estimate: pulls the duty down when the field overshoots its limit
   preexcitation_duty: 0.2                # -; estimate: pre-excitation duty at standstill, limits the battery drain
   mechanical_flag_rotor_rpm: 500.0       # rpm; estimate: below this the regulator sees no phase signal (belt / standstill)
-  electrical_flag_margin_v: 0.3          # V; estimate: voltage this far below the set point ...
-  electrical_flag_delay_s: 0.5           # s; ... for this long with full duty raises the electrical flag
+  electrical_flag_margin_v: 0.3          # V; estimate: the voltage this far below the set point with full duty ...
+  electrical_flag_delay_s: 0.5           # s; estimate: ... for this long raises the electrical flag (no false alarms on load steps)
 
 # 12 V lead-acid battery (thesis 2.2, 5.2.2: stepped slower than the frame).
 battery:

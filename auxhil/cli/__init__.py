@@ -27,6 +27,8 @@ SUBCOMMANDS: tuple[str, ...] = (
     "run",
     "ecu",
     "bench",
+    "replay",
+    "validate",
 )
 
 

@@ -34,30 +34,30 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seconds", type=float, default=10.0, metavar="S", help="how long to run (default 10)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="parameter override")
+    p.add_argument("--no-mil", action="store_true", help="skip the alternator mil-model figure")
     p.set_defaults(func=_run)
 
 
 def _alternator_mil_cost(frame_s: float) -> dict[str, Any] | None:
-    """The alternator's mil model cost per frame, if its module offers a benchmark function."""
-    try:
-        import importlib
+    """The alternator's mil model (0.16 ms substeps) cost per 1.6 ms frame, if its module offers it."""
+    import importlib
 
+    try:
         module = importlib.import_module("auxhil.devices.alternator")
     except ImportError:
         return None
-    fn = getattr(module, "mil_frame_cost", None) or getattr(module, "bench_mil_frame", None)
+    fn = getattr(module, "bench_mil_frame_us", None)
     if fn is None:
         return None
-    try:
-        value = fn(frame_s)
-    except TypeError:
-        value = fn()
-    if isinstance(value, dict):
-        return value
-    return {"per_frame_us": float(value)}
+    out: dict[str, Any] = {"per_frame_us": round(float(fn(frame_s=frame_s)), 1)}
+    out["share_of_budget"] = round(out["per_frame_us"] / (frame_s * 1e6), 3)
+    hil = getattr(module, "bench_hil_step_us", None)
+    if hil is not None:
+        out["hil_step_us"] = round(float(hil(frame_s=frame_s)), 1)
+    return out
 
 
-def measure(seconds: float, overrides: dict[str, Any] | None = None) -> dict[str, Any]:
+def measure(seconds: float, overrides: dict[str, Any] | None = None, mil: bool = True) -> dict[str, Any]:
     """Run the daemon for ``seconds`` and return the figures (the ``--json`` object)."""
     from auxhil.cli.run import DRIVE_CYCLE
     from auxhil.config import load_config
@@ -104,9 +104,9 @@ def measure(seconds: float, overrides: dict[str, Any] | None = None) -> dict[str
         "rss_before_daemon_mb": round(rss_before / 2**20, 1),
         "histogram_resolution_us": 1.0,
     }
-    mil = _alternator_mil_cost(config.runtime.frame_s)
-    if mil is not None:
-        out["alternator_mil_0_16ms"] = mil
+    cost = _alternator_mil_cost(config.runtime.frame_s) if mil else None
+    if cost is not None:
+        out["alternator_mil_0_16ms"] = cost
     return out
 
 
@@ -116,7 +116,7 @@ def _run(args: argparse.Namespace) -> int:
 
     if not args.seconds > 0:
         raise ConfigError([f"--seconds: expected a number > 0, but got {args.seconds!r}"])
-    figures = measure(args.seconds, dict(parse_override(s) for s in args.set))
+    figures = measure(args.seconds, dict(parse_override(s) for s in args.set), mil=not args.no_mil)
     if args.json:
         sys.stdout.write(json.dumps(figures, indent=2) + "\n")
         return 0

@@ -197,7 +197,26 @@ class CompressorParams:
         c.check("hil_friction_points", 1 <= self.hil_friction_points <= 8, "an integer in [1, 8]")
         c.check("torque_table_points", 3 <= self.torque_table_points <= 1000, "an integer in [3, 1000]")
         c.in_range("torque_table_max_speed_rpm", 0.0, 50000.0, low_open=True)
+        if not c.problems:
+            c.check("clearance_volume_m3", self._delivers_at_full_stroke(), self._delivery_expectation())
         c.done()
+
+    def _full_stroke_volumes(self) -> tuple[float, float, float, float]:
+        """Smallest and largest cylinder volume at full stroke and v_l, v_r (both pivots alike)."""
+        ref = self.refrigerants[self.refrigerant]
+        swept = 0.5 * math.pi * self.bore_m**2 * self.pitch_radius_m * math.tan(math.radians(self.max_swash_angle_deg))
+        v_l = (ref.C / self.suction_pressure_pa) ** (1.0 / ref.gamma)
+        v_r = (ref.C / self.discharge_pressure_pa) ** (1.0 / ref.gamma)
+        return self.clearance_volume_m3, self.clearance_volume_m3 + swept, v_l, v_r
+
+    def _delivers_at_full_stroke(self) -> bool:
+        v_min, v_max, v_l, v_r = self._full_stroke_volumes()
+        return v_max / v_l > v_min / v_r
+
+    def _delivery_expectation(self) -> str:
+        v_min, v_max, v_l, v_r = self._full_stroke_volumes()
+        limit = (v_max - v_min) / (v_l / v_r - 1.0)
+        return f"a clearance below {limit:.3g} m^3, so that the compressor delivers at full stroke"
 
 
 def _num(value: object) -> bool:
@@ -272,7 +291,6 @@ class Compressor(DeviceModel):
         self._duty: list[float] = [float(d) for d in p.duty_points]
         self._stroke: list[float] = [float(v) for v in p.stroke_points]
         self._omg = 1.0 - self.gamma
-        self._decay_cache: tuple[float, float] = (-1.0, 0.0)
         #: the internal controller's 100 %: fluid power at full stroke and the reference speed, W
         self.max_fluid_power_w = self.fluid_power_w(
             self.alpha_of_stroke(1.0), p.control_reference_speed_rpm * RPM_TO_RAD_S
@@ -567,11 +585,8 @@ class Compressor(DeviceModel):
     # -- control -----------------------------------------------------------
 
     def _decay(self, h: float) -> float:
-        cached_h, value = self._decay_cache
-        if cached_h != h:
-            value = 1.0 - math.exp(-h / self.params.swash_time_constant_s)
-            self._decay_cache = (h, value)
-        return value
+        """Share of the way to its command the swash angle goes in ``h`` (exact first order)."""
+        return -math.expm1(-h / self.params.swash_time_constant_s)
 
     def stroke_of_duty(self, duty: float) -> float:
         """Stroke share the control valve's PWM duty asks for (the characteristic, held at its ends), 0..1."""

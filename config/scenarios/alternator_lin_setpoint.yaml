@@ -1,7 +1,8 @@
 # LIN set-point steps: the ECU raises the alternator's target voltage from 13.8 V to 14.8 V at
-# 2 s (charge the battery: the torque rises) and lowers it to 12.8 V at 6 s (recuperation
-# strategy in reverse: the torque drops, the battery supplies part of the load).  Engine at
-# 1500 rpm, 900 W of load.  The set point is quantised to 0.1 V and clamped to 10.6-16.0 V.
+# 2 s (charge the battery: the torque rises at once, LRC is off) and lowers it to 12.8 V at 6 s,
+# below the battery's EMF: the regulator switches the field off, the torque drops to friction,
+# the battery carries the 900 W load and its voltage falls towards the set point.  Engine at
+# 1500 rpm.  The set point is quantised to 0.1 V and clamped to 10.6-16.0 V.
 # Run: auxhil simulate config/scenarios/alternator_lin_setpoint.yaml --out out/alt_lin
 description: "alternator LIN set-point steps"
 duration_s: 10.0

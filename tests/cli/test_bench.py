@@ -11,7 +11,7 @@ from auxhil.devices import registry
 
 
 def test_bench_json_has_the_promised_figures(capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["bench", "--seconds", "0.5", "--json"]) == 0
+    assert main(["bench", "--seconds", "0.5", "--json", "--no-mil"]) == 0
     figures = json.loads(capsys.readouterr().out)
     assert figures["frame_budget_us"] == pytest.approx(1600.0)
     c = figures["frame_compute_us"]

@@ -54,6 +54,8 @@ def fixed_pressure(pressure_bar: float, **changes: Any) -> PumpParams:
 class Run:
     """Samples of one constant-speed mil run after the warm-up."""
 
+    params: PumpParams
+    speed_rad_s: float
     angle_step_rad: float
     torque_nm: np.ndarray
     friction_nm: np.ndarray
@@ -77,7 +79,7 @@ def run_mil(p: PumpParams, w: float, revs: int = 2, warmup_revs: int = 1, angle_
             friction.append(y["pump_friction_torque_nm"])
             lo = min(lo, float(x.seal_pressure_pa.min()))
             hi = max(hi, float(x.seal_pressure_pa.max()))
-    return Run(math.radians(angle_step_deg), np.array(torque), np.array(friction), lo, hi)
+    return Run(p, w, math.radians(angle_step_deg), np.array(torque), np.array(friction), lo, hi)
 
 
 @functools.lru_cache(maxsize=64)

@@ -51,6 +51,7 @@ def test_every_default_line_carries_a_unit_or_source_comment() -> None:
         ("cylinders", 0, "compressor.cylinders"),
         ("clearance_volume_m3", 0.0, "compressor.clearance_volume_m3"),
         ("duty_points", [0.0, 0.8, 0.2, 1.0], "compressor.duty_points"),
+        ("clearance_volume_m3", 1.0e-5, "compressor.clearance_volume_m3"),  # re-expansion fills the stroke
     ],
 )
 def test_bad_parameters_are_refused_naming_the_key(key: str, value: object, path: str) -> None:

@@ -128,3 +128,21 @@ def test_torque_limit_holds_between_the_table_speeds(engine_rpm: float) -> None:
     c = model("hil")
     _, capped = _settled_torque(c, c.initial_state(), inputs(shaft_speed(engine_rpm), duty=1.0, limit=7.0))
     assert 7.0 * 0.97 <= capped["ac_torque_nm"] <= 7.0 * 1.005
+
+
+def test_torque_limit_step_from_above_is_followed_with_the_swash_lag() -> None:
+    """The command drops at once; the angle, and with it the torque, follows with tau."""
+    c = model("hil")
+    w = shaft_speed(1800)
+    x, _ = _settled_torque(c, c.initial_state(), inputs(w, duty=1.0), seconds=4.0)
+    tau = c.params.swash_time_constant_s
+    limit = 6.0
+    _, y = run(c, x, inputs(w, duty=1.0, limit=limit), FRAME, round(5 * tau / FRAME))
+    window = round(0.1 / FRAME)  # 0.1 s means: a dozen revolutions, no ripple left
+    means = np.convolve(y["ac_torque_nm"], np.ones(window) / window, mode="valid")
+    excess = means - limit
+    assert excess[0] > 0.5 * limit  # it starts well above the limit ...
+    assert np.all(means >= limit * 0.99)  # ... falls without undershooting the limit ...
+    at_3tau = excess[round(3 * tau / FRAME) - window // 2]
+    assert at_3tau <= 0.08 * excess[0]  # ... 95 % of the way after 3 tau (first order: e^-3 = 5 %)
+    assert abs(excess[-1]) <= 0.01 * limit + 0.01 * excess[0]

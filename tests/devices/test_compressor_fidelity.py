@@ -70,3 +70,17 @@ def test_outputs_finite_at_the_edges(fidelity: str, engine_rpm: float, limit: fl
         assert np.isfinite(values).all(), name
     assert set(c.outputs) >= {n for n in OUTPUTS if n.startswith("ac_")}
     assert all(math.isfinite(m) and m > 0 for m in x.mass_kg)
+
+
+@pytest.mark.parametrize("stroke", [1.0, 0.6, 0.3])
+def test_a_frame_of_one_revolution_averages_to_the_hand_worked_mean_torque(stroke: float) -> None:
+    """Frames longer than ~3 rad are split inside; one revolution from a settled state gives
+    N m_d int v dp / 2 pi exactly (friction off)."""
+    c = model("hil", friction_coefficient=0.0, **LINEAR)
+    w = shaft_speed(1800)
+    x = c.running_state(stroke, w)
+    mass, _, _ = c.sweep(x.theta_rad, 2 * math.pi, x.mass_kg, x.alpha_rad, w, 0.0, True)  # settle
+    mass2, torque, delivered = c.sweep(x.theta_rad, 2 * math.pi, mass, x.alpha_rad, w, 0.0, True)
+    np.testing.assert_allclose(mass2, mass, rtol=1e-12)
+    np.testing.assert_allclose(torque, c.mean_gas_torque_nm(x.alpha_rad), rtol=1e-9)
+    np.testing.assert_allclose(delivered, c.n * c.delivered_mass_kg(x.alpha_rad), rtol=1e-9)

@@ -13,7 +13,9 @@ import math
 import numpy as np
 import pytest
 
+from auxhil.devices.pump import PumpHil
 from auxhil.devices.pump.geometry import displacement_m3_rad
+from auxhil.plant.base import SHAFT_SPEED
 
 from .pump_helpers import DEFAULT, cached_fixed_pressure_run
 
@@ -29,8 +31,13 @@ OVERSHOOT_PA = 0.2e5
 @pytest.mark.parametrize("w", SPEEDS)
 def test_cycle_mean_torque_equals_displacement_times_pressure_rise(w: float, pressure_bar: float, model: str) -> None:
     run = cached_fixed_pressure_run(pressure_bar, w, model)
-    expected = displacement_m3_rad(DEFAULT) * (pressure_bar - DEFAULT.intake_pressure_bar) * 1e5
-    np.testing.assert_allclose(run.torque_nm.mean(), expected, rtol=0.03)
+    # the hil model on the same parameters: V_p (p_r - p_l) / eta, here with eta = 1, no friction
+    hil = PumpHil(run.params, 1.0)
+    _, y = hil.step(0.0, 0.0016, 1.0, {SHAFT_SPEED: w, "pump_valve_duty": 1.0, "steering_torque_nm": 0.0})
+    assert y["pump_pressure_bar"] == pytest.approx(pressure_bar, rel=1e-12)
+    by_hand = displacement_m3_rad(DEFAULT) * (pressure_bar - DEFAULT.intake_pressure_bar) * 1e5
+    np.testing.assert_allclose(y["pump_torque_nm"], by_hand, rtol=1e-12)
+    np.testing.assert_allclose(run.torque_nm.mean(), y["pump_torque_nm"], rtol=0.03)
 
 
 @pytest.mark.parametrize("pressure_bar", [10.0, 100.0])

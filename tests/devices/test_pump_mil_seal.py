@@ -70,4 +70,27 @@ def test_seal_over_a_port_passes_its_swept_flow_through_the_orifice(w: float, po
     drop = 0.5 * p.oil_density_kg_m3 * (q / (p.discharge_coefficient * p.port_area_m2)) ** 2
     boundary = p.intake_pressure_bar * 1e5 if port == "inlet" else 50e5
     expected = boundary - drop if port == "inlet" else boundary + drop
-    np.testing.assert_allclose(x.seal_pressure_pa[0], expected, atol=0.005 * drop)
+    np.testing.assert_allclose(x.seal_pressure_pa[0], expected, atol=0.002 * drop)
+
+
+@pytest.mark.parametrize(
+    ("trailing_deg", "share"),
+    [
+        (30.0, 0.0),  # over the inlet: p_l
+        (60.0, 0.0),  # trailing vane at phi_2: the ramp starts
+        (67.0, 0.5),  # half-way between phi_2 = 60 and phi_3 - Delta = 74
+        (100.0, 1.0),  # over the outlet: p_r
+        (162.0, 0.5),  # half-way down between phi_4 = 160 and phi_1 + 180 - Delta = 164
+        (200.0, 0.0),  # the second chamber's inlet
+        (247.0, 0.5),  # the second chamber's ramp
+    ],
+)
+def test_profile_is_the_thesis_ramp_across_the_land(trailing_deg: float, share: float) -> None:
+    # (4.58) with lands wider than a pitch: inlet 20-60 deg, outlet 110-160 deg, 36 deg pitch
+    p = fixed_pressure(
+        80.0, pressure_model="profile", inlet_open_deg=20.0, inlet_close_deg=60.0,
+        outlet_open_deg=110.0, outlet_close_deg=160.0,
+    )
+    model = PumpMil(p, 1.0)
+    pressure = model.profile_pressure(np.radians([trailing_deg]), 80e5)[0]
+    np.testing.assert_allclose(pressure, share * 80e5, atol=1.0)

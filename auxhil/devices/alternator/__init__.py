@@ -146,6 +146,7 @@ __all__ = [
     "bench_hil_step_us",
     "bench_mil_frame_us",
     "build",
+    "max_rotor_speed_rad_s",
     "params_from_config",
     "params_from_data",
 ]

@@ -159,7 +159,7 @@ def field_step(i_f: float, h: float, on_fraction: float, v_supply: float, p: Mac
 
 
 class StatorStep(NamedTuple):
-    """Result of one in-cycle stator step (step means of the trapezoidal rule)."""
+    """Result of one in-cycle stator step (means over the step)."""
 
     #: phase a current after the step, A
     i_a: float
@@ -179,6 +179,23 @@ def _sines(theta: float) -> tuple[float, float, float]:
     s0 = math.sin(theta)
     c0 = math.cos(theta)
     return s0, s0 * _C120 - c0 * _S120, s0 * _C120 + c0 * _S120
+
+
+def _cosines(theta: float) -> tuple[float, float, float]:
+    s0 = math.sin(theta)
+    c0 = math.cos(theta)
+    return c0, c0 * _C120 + s0 * _S120, c0 * _C120 - s0 * _S120
+
+
+def _mean_sines(theta: float, span: float, s0: tuple[float, float, float],
+                s1: tuple[float, float, float]) -> tuple[float, float, float]:
+    """Exact means of sin(theta - phi_k) over ``[theta, theta + span]`` (the trapezoid for tiny spans)."""
+    if span < 1e-3:
+        return 0.5 * (s0[0] + s1[0]), 0.5 * (s0[1] + s1[1]), 0.5 * (s0[2] + s1[2])
+    c0 = _cosines(theta)
+    c1 = _cosines(theta + span)
+    k = 1.0 / span
+    return (c0[0] - c1[0]) * k, (c0[1] - c1[1]) * k, (c0[2] - c1[2]) * k
 
 
 def _topology(
@@ -234,19 +251,23 @@ def _floating_potential(
 
 def _segment(
     i_a: float, i_b: float, i_c: float, ma: int, mb: int, mc: int,
-    s0: tuple[float, float, float], s1: tuple[float, float, float],
+    sm: tuple[float, float, float],
     amp: float, v_up: float, v_lo: float, R: float, L: float, h: float,
 ) -> tuple[float, float, float]:
-    """Trapezoidal step of the phase currents over ``h`` with a fixed topology."""
+    """One step of the phase currents over ``h`` with a fixed topology.
+
+    ``sm`` are the step means of the EMF shapes: the inductive part is
+    integrated exactly, the resistive part by the trapezoidal rule.
+    """
     oa = ma != 0
     ob = mb != 0
     oc = mc != 0
     n_on = oa + ob + oc
     if n_on == 0:
         return 0.0, 0.0, 0.0
-    fa = amp * 0.5 * (s0[0] + s1[0]) - (v_up if ma > 0 else v_lo)
-    fb = amp * 0.5 * (s0[1] + s1[1]) - (v_up if mb > 0 else v_lo)
-    fc = amp * 0.5 * (s0[2] + s1[2]) - (v_up if mc > 0 else v_lo)
+    fa = amp * sm[0] - (v_up if ma > 0 else v_lo)
+    fb = amp * sm[1] - (v_up if mb > 0 else v_lo)
+    fc = amp * sm[2] - (v_up if mc > 0 else v_lo)
     vn = -(fa * oa + fb * ob + fc * oc) / n_on
     g = L / h
     keep = (g - 0.5 * R) / (g + 0.5 * R)
@@ -281,10 +302,11 @@ def stator_step(
     ``R``, ``L``: phase resistance (ohm) and equivalent inductance (H); ``vd``:
     diode forward drop, V.
 
-    Each topology (which diodes conduct) is integrated with the trapezoidal
-    rule, whose step means (``(x_n + x_n+1) / 2``) make the discrete energy
+    Each topology (which diodes conduct) is integrated with the EMF's exact
+    mean over the step and the trapezoidal rule for the resistance; with the
+    step means of the currents (``(i_n + i_n+1) / 2``) the discrete energy
     balance ``sum e i = R sum i^2 + (V_dc + 2 V_d) i_dc + d/dt(L i^2 / 2)``
-    exact.  Diode events inside the step (a current reaching zero, a blocked
+    holds exactly.  Diode events inside the step (a current reaching zero, a blocked
     phase becoming forward biased, conduction starting) are located by linear
     interpolation and the step is split there, so that commutation is resolved
     below the step length: this is what keeps the model accurate at the
@@ -311,7 +333,9 @@ def stator_step(
                 mc = side
             forced = None
         s1 = _sines(th + omega_e * rest)
-        na, nb, nc = _segment(i_a, i_b, i_c, ma, mb, mc, s0, s1, amp, v_up, v_lo, R, L, rest)
+        sm = _mean_sines(th, omega_e * rest, s0, s1)
+        na, nb, nc = _segment(i_a, i_b, i_c, ma, mb, mc, sm, amp, v_up, v_lo, R, L, rest)
+        ta_, tb_, tc_ = na, nb, nc
         frac = 1.0
         event = -1  # 0..2 zero crossing of that phase, 3..5 turn-on of phase k-3, 6 conduction start
         last = seg == _MAX_SEGMENTS - 1
@@ -336,6 +360,14 @@ def stator_step(
                 for bound in (v_up, v_lo):
                     if (pot0 - bound) * (pot1 - bound) < 0.0:
                         f = (bound - pot0) / (pot1 - pot0)
+                        # one secant refinement: the potential follows the sinusoidal EMFs
+                        sf = _sines(th + omega_e * rest * f)
+                        potf = _floating_potential(ma, mb, mc, amp * sf[0], amp * sf[1], amp * sf[2], v_up, v_lo)
+                        if (potf - bound) * (pot0 - bound) > 0.0:
+                            if pot1 != potf:
+                                f = f + (1.0 - f) * (bound - potf) / (pot1 - potf)
+                        elif potf != pot0:
+                            f = f * (bound - pot0) / (potf - pot0)
                         if f < frac:
                             frac, event = f, 3 + k
             elif n_on == 0:
@@ -343,17 +375,40 @@ def stator_step(
                 d1 = amp * (max(s1) - min(s1)) - (v_up - v_lo)
                 if d1 > 0.0 >= d0:
                     f = -d0 / (d1 - d0)
+                    sf = _sines(th + omega_e * rest * f)
+                    df = amp * (max(sf) - min(sf)) - (v_up - v_lo)
+                    if df < 0.0 and d1 != df:
+                        f = f + (1.0 - f) * (-df) / (d1 - df)
+                    elif df > 0.0 and df != d0:
+                        f = f * (-d0) / (df - d0)
                     if f < frac:
                         frac, event = f, 6
         if event >= 0:
             frac = max(frac, 1e-9)
             part = rest * frac
             s1 = _sines(th + omega_e * part)
+            sm = _mean_sines(th, omega_e * part, s0, s1)
             if event == 6:
                 na = nb = nc = 0.0
             else:
-                na, nb, nc = _segment(i_a, i_b, i_c, ma, mb, mc, s0, s1, amp, v_up, v_lo, R, L, part)
+                na, nb, nc = _segment(i_a, i_b, i_c, ma, mb, mc, sm, amp, v_up, v_lo, R, L, part)
             if event <= 2:
+                # one secant refinement of the zero crossing (the current is not linear in time)
+                x0 = (i_a, i_b, i_c)[event]
+                xf = (na, nb, nc)[event]
+                x1 = (ta_, tb_, tc_)[event]
+                if xf * x0 > 0.0 and x1 != xf:  # not reached yet: the root lies in (frac, 1)
+                    f2 = frac + (1.0 - frac) * xf / (xf - x1)
+                elif xf * x0 < 0.0:  # overshot: the root lies in (0, frac)
+                    f2 = frac * x0 / (x0 - xf)
+                else:
+                    f2 = frac
+                if f2 != frac and 0.0 < f2 < 1.0:
+                    frac = f2
+                    part = rest * frac
+                    s1 = _sines(th + omega_e * part)
+                    sm = _mean_sines(th, omega_e * part, s0, s1)
+                    na, nb, nc = _segment(i_a, i_b, i_c, ma, mb, mc, sm, amp, v_up, v_lo, R, L, part)
                 # that diode turns off exactly: the other conducting phases share the rest
                 if event == 0:
                     na = 0.0
@@ -387,7 +442,7 @@ def stator_step(
         xa = 0.5 * (i_a + na)
         xb = 0.5 * (i_b + nb)
         xc = 0.5 * (i_c + nc)
-        acc_sin += part * 0.5 * ((s0[0] + s1[0]) * xa + (s0[1] + s1[1]) * xb + (s0[2] + s1[2]) * xc)
+        acc_sin += part * (sm[0] * xa + sm[1] * xb + sm[2] * xc)
         acc_dc += part * ((xa if xa > 0.0 else 0.0) + (xb if xb > 0.0 else 0.0) + (xc if xc > 0.0 else 0.0))
         acc_sq += part * (xa * xa + xb * xb + xc * xc)
         i_a, i_b, i_c = na, nb, nc

@@ -29,6 +29,7 @@ of the rotor), so the torque depends on ``p_r`` alone, as (4.39) says.
 
 from __future__ import annotations
 
+import logging
 import math
 from bisect import bisect_right
 from typing import NamedTuple
@@ -36,6 +37,8 @@ from typing import NamedTuple
 from auxhil.devices.pump.geometry import displacement_m3_rad
 from auxhil.devices.pump.params import PumpParams
 from auxhil.signals import M3_S_TO_L_MIN, PA_PER_BAR
+
+LOG = logging.getLogger(__name__)
 
 
 class CircuitState(NamedTuple):

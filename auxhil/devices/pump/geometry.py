@@ -16,11 +16,14 @@ sin(Delta_N)`` and, per radian, :func:`displacement_m3_rad`.  This is the
 
 from __future__ import annotations
 
+import logging
 import math
 
 import numpy as np
 
 from auxhil.devices.pump.params import PumpParams
+
+LOG = logging.getLogger(__name__)
 
 
 def displacement_m3_rad(p: PumpParams) -> float:

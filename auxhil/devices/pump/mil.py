@@ -5,20 +5,22 @@ by their trailing vane ``theta_i = theta + i Delta_N``) carry a pressure
 each.  Everything is vectorised over the seals with numpy.
 
 Seal pressure (``pressure_model: ode``): the bulk-modulus ODE (4.55) with
-the orifice flow (4.56) through the port the seal faces.  ``beta / V`` makes
-it stiff (time constants of 0.1 us against a 20 us step, DESIGN note 9), so
-each substep is one *exact backward-Euler step* of
+the orifice flow (4.56) through the port the seal faces (note the sign:
+``dp/dtheta = beta/V (Q/w - dV/dtheta)``; (4.57) has the ``dV/dtheta`` term
+reversed).  ``beta / V`` makes it stiff (time constants of 0.1 us against a
+20 us step, DESIGN note 9), so each substep is one implicit step of
 
     V dp/dt = beta (Q(p) - dV/dt),   Q(p) = G sign(p_b - p) sqrt|p_b - p|,
 
-taken in two parts: the volume change at constant mass (exact:
-``p* = p - beta ln(V_new / V_old)``), then the implicit orifice exchange
-``p = p* + (beta h / V_new) Q(p)`` with the port opening of the substep's
-midpoint angle.  The ports' lands are at least a vane
-pitch (checked), so a seal faces at most one port and the implicit equation
-is a quadratic in ``z = sqrt|p_b - p|`` with the root::
+split in two: the volume change at constant mass (exact:
+``p* = p - beta ln(V_new / V_old)``), then a backward-Euler orifice exchange
+``p = p* + (beta h / V_mid) Q(p)`` with the port opening of the substep's
+midpoint angle and the seal's midpoint volume (a steady seal then passes its
+swept volume to second order).  The ports' lands are at least a vane pitch
+(checked), so a seal faces at most one port and the implicit equation is a
+quadratic in ``z = sqrt|p_b - p|`` with the root::
 
-    z = 2 |d| / (g + sqrt(g^2 + 4 |d|)),  d = p_b - p*,  g = beta h G / V_new,
+    z = 2 |d| / (g + sqrt(g^2 + 4 |d|)),  d = p_b - p*,  g = beta h G / V_mid,
     p = p_b - sign(d) z^2.
 
 It lies between ``p*`` and ``p_b`` for any step (unconditionally stable, no
@@ -159,7 +161,10 @@ class PumpMil(PumpBase):
         # substep ending exactly on a port edge still sees the opening it crossed
         g_in, g_out = self.port_conductances_fast(0.5 * (trailing_old + trailing_new))
         p_b = np.where(g_in >= g_out, self.intake_pa, discharge_pa)
-        g = (self.beta * h / v_new) * (g_in + g_out)
+        # the exchanged volume h Q changes the pressure by beta h Q / V over a seal whose volume
+        # goes from v_old to v_new: the midpoint volume makes a steady seal pass exactly its
+        # swept volume (h Q = v_new - v_old to second order; v_new alone would be first order)
+        g = (self.beta * h / (0.5 * (v_old + v_new))) * (g_in + g_out)
         d = p_b - p_star
         ad = np.abs(d)
         z = 2.0 * ad / (g + np.sqrt(g * g + 4.0 * ad) + 1e-300)

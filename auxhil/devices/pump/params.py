@@ -7,11 +7,14 @@ counts and ratios); ``config/default.yaml`` gives each value's source.
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass
 from typing import Literal
 
 from auxhil.params import Checks
+
+LOG = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)

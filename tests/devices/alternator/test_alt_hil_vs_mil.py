@@ -6,12 +6,13 @@ import itertools
 
 import numpy as np
 import pytest
-from .alt_helpers import default_params, model, run
 
 from auxhil.devices.alternator import max_rotor_speed_rad_s
 from auxhil.devices.alternator.hilmap import bridge_map, hil_steady_cycle
 from auxhil.devices.alternator.machine import mil_steady_cycle
 from auxhil.signals import RPM_TO_RAD_S
+
+from .alt_helpers import default_params, model, run
 
 PARAMS = default_params(battery={"initial_soc": 0.95, "initial_polarization_v": 1.6})
 MACHINE = PARAMS.machine

@@ -98,10 +98,11 @@ def test_each_new_out_of_range_request_is_counted_once() -> None:
     x = initial_regulator(p, 14.0)
     counts = []
     for request in (14.3, 17.0, 17.0, 17.0, 9.0, 9.0, 14.3, 17.0):
-        x, out = regulate(p, x, 1.6e-3, 14.0, 3.0, 4500.0 * RPM_TO_RAD_S, request, 0.0, 8.0, 0.0, 2.0, 0.7)
+        x, _ = regulate(p, x, 1.6e-3, 14.0, 3.0, 4500.0 * RPM_TO_RAD_S, request, 0.0, 8.0, 0.0, 2.0, 0.7)
         counts.append(x.clamps)
     assert counts == [0, 1, 1, 1, 2, 2, 2, 3]
     # the model reports the count
-    r = run(model("hil", CHARGED), 0.05, 1.6e-3, 4500.0, lambda t: {"alternator_setpoint_v": 18.0 if t > 0.02 else 14.3})
+    r = run(model("hil", CHARGED), 0.05, 1.6e-3, 4500.0,
+            lambda t: {"alternator_setpoint_v": 18.0 if t > 0.02 else 14.3})
     assert r["alt_setpoint_clamps"][-1] == 1.0
     np.testing.assert_allclose(r["alt_setpoint_active_v"][-1], 16.0)

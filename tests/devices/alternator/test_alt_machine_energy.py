@@ -6,12 +6,13 @@ import math
 
 import numpy as np
 import pytest
-from .alt_helpers import default_params
 
 from auxhil.devices.alternator import max_rotor_speed_rad_s
 from auxhil.devices.alternator.hilmap import bridge_map, hil_steady_cycle
 from auxhil.devices.alternator.machine import mil_steady_cycle
 from auxhil.signals import RPM_TO_RAD_S
+
+from .alt_helpers import default_params
 
 MACHINE = default_params().machine
 

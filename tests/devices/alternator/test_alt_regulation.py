@@ -15,7 +15,9 @@ SETTLED = default_params(battery={"initial_soc": 0.95, "initial_polarization_v":
     ("setpoint_v", "rotor_rpm", "load_w"),
     [(14.3, 4500.0, 900.0), (13.5, 3000.0, 600.0), (15.0, 6000.0, 1500.0), (14.0, 2400.0, 300.0)],
 )
-def test_steady_state_voltage_is_within_0_1_v_of_the_set_point(setpoint_v: float, rotor_rpm: float, load_w: float) -> None:
+def test_steady_state_voltage_is_within_0_1_v_of_the_set_point(
+    setpoint_v: float, rotor_rpm: float, load_w: float
+) -> None:
     r = run(model("hil", SETTLED), 8.0, 1.6e-3, rotor_rpm,
             {"electrical_load_w": load_w, "alternator_setpoint_v": setpoint_v})
     late = r["t"] > 7.0

@@ -1,0 +1,459 @@
+"""Replaying recorded bus logs through the simulator (issue 6).
+
+Offline (:func:`replay_log`): the log's frames are decoded through the
+mapping and the plant is stepped on the frame grid of simulated time that
+follows the log's timestamps: tick ``k`` is log time ``t0 + k h`` (``t0`` the
+first frame's timestamp, ``h`` the plant step); before stepping tick ``k``
+every frame stamped at or before it is fed, so a frame is seen at most one
+frame after it was sent.  Gaps cost no waiting (the plant steps through them
+as fast as it goes and the inputs time out as they would on a bus).
+Nothing depends on the wall clock, so the same log gives byte-identical
+outputs:
+
+* ``out``: a log (format by extension) with every input frame as read and
+  the simulator's frames at their cycle times, stamped in log time;
+* ``csv_dir``: ``signals.csv`` as ``auxhil simulate`` writes it (``time_s``
+  from the log's first frame).
+
+:func:`replay_many` runs several logs in parallel processes (one output per
+input).  :class:`RealtimePlayer` plays logs onto a bus at their original
+pace for a running daemon (``auxhil replay --realtime``), on absolute
+deadlines, with looping, channel remapping and long gaps shortened.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from datetime import datetime
+from pathlib import Path
+from typing import IO, Any
+
+import can
+import numpy as np
+
+from auxhil.bus.codec import Codec, CodecCounters, SimStatus
+from auxhil.config import Config
+from auxhil.errors import LogError
+from auxhil.logread import LogSource, log_suffix
+from auxhil.plant.base import Fidelity
+from auxhil.plant.plant import build_plant
+
+LOG = logging.getLogger(__name__)
+
+#: a frame stamped this little after a tick still belongs to it (text logs round to 1 us)
+TICK_SLACK_S = 1.5e-6
+_CSV_CHUNK = 4096
+
+
+@dataclass
+class ReplayResult:
+    """What one offline replay did."""
+
+    #: the log replayed
+    path: Path
+    #: frames read from it
+    frames: int = 0
+    #: plant steps taken
+    steps: int = 0
+    #: simulated time covered, s
+    duration_s: float = 0.0
+    #: log timestamp of tick 0, s
+    t0: float = 0.0
+    #: bad records skipped (``skip_bad``)
+    skipped: int = 0
+    #: where and why, per skipped record
+    issues: list[str] = field(default_factory=list)
+    #: the codec's receive counters
+    counters: CodecCounters = field(default_factory=CodecCounters)
+    #: output log written, if any
+    out: Path | None = None
+    #: signals.csv written, if any
+    csv: Path | None = None
+    #: output names (columns of :attr:`data`)
+    columns: tuple[str, ...] = ()
+    #: kept rows (``keep=True``), one per ``every`` steps
+    data: np.ndarray | None = None
+
+    def column(self, name: str) -> np.ndarray:
+        if self.data is None:
+            raise ValueError("expected a replay run with keep=True")
+        return self.data[:, self.columns.index(name)]
+
+
+class _CsvStream:
+    """``signals.csv`` written row chunk by row chunk, in :func:`auxhil.simulate.write_csv`'s format."""
+
+    def __init__(self, path: Path, columns: Sequence[str]) -> None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self.path = path
+        self._fh: IO[str] = path.open("w", encoding="utf-8", newline="\n")
+        self._fh.write(",".join(columns) + "\n")
+        self._rows: list[list[float]] = []
+
+    def add(self, row: list[float]) -> None:
+        self._rows.append(row)
+        if len(self._rows) >= _CSV_CHUNK:
+            self._flush()
+
+    def _flush(self) -> None:
+        if self._rows:
+            np.savetxt(self._fh, np.asarray(self._rows, dtype=float), delimiter=",", fmt="%.9g")
+            self._rows.clear()
+
+    def close(self) -> None:
+        self._flush()
+        self._fh.close()
+
+
+class _LogOut:
+    """The output log; the ASC header's date comes from the log, not the wall clock (determinism)."""
+
+    def __init__(self, path: Path) -> None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self.path = path
+        self.first_ts: float | None = None
+        try:
+            self._writer: Any = can.Logger(str(path))
+        except (OSError, ValueError) as err:
+            raise LogError(f"{path}: expected a writable log of a format python-can writes, but got {err}") from err
+
+    def write(self, msg: can.Message) -> None:
+        if self.first_ts is None:
+            self.first_ts = msg.timestamp
+        self._writer.on_message_received(msg)
+
+    def close(self) -> None:
+        self._writer.stop()
+        if log_suffix(self.path) == ".asc" and self.path.suffix.lower() == ".asc":
+            _fix_asc_date(self.path, self.first_ts or 0.0)
+
+
+def _fix_asc_date(path: Path, timestamp: float) -> None:
+    """Replace the ``date`` line python-can's ASCWriter stamps with the wall clock by the log's start."""
+    from can.io.asc import ASCWriter
+
+    dt = datetime.fromtimestamp(max(0.0, timestamp))
+    stamp = dt.strftime(ASCWriter.FORMAT_DATE.format(dt.microsecond // 1000 % 1000))  # as ASCWriter formats it
+    with path.open("r+b") as fh:
+        first = fh.readline()
+        new = f"date {stamp}\n".encode()
+        if first.startswith(b"date ") and len(new) == len(first):
+            fh.seek(0)
+            fh.write(new)
+
+
+def replay_log(
+    path: str | Path,
+    config: Config,
+    *,
+    fidelity: Fidelity = "hil",
+    out: str | Path | None = None,
+    csv_dir: str | Path | None = None,
+    skip_bad: bool = False,
+    every: int = 1,
+    channel_roles: Mapping[str, str] | None = None,
+    keep: bool = False,
+    include_inputs: bool = True,
+    on_frame: Callable[[can.Message, float], None] | None = None,
+) -> ReplayResult:
+    """Replay one log offline; see the module doc.
+
+    ``channel_roles`` maps a log channel (as text, e.g. ``"0"``) to a bus role;
+    frames of other channels go to the role whose mapping subscribes their id.
+    ``on_frame(frame, t)`` sees every frame read with its time since the first
+    (``auxhil validate`` takes the measured signals from it).
+    """
+    if every < 1:
+        raise LogError(f"--every: expected an integer >= 1, but got {every!r}")
+    source = LogSource(path, skip_bad=skip_bad)
+    plant = build_plant(config, fidelity)
+    codec = Codec.from_config(config, plant.output_names)
+    h = plant.h
+    columns = plant.output_names
+    result = ReplayResult(path=Path(path), columns=columns)
+    role_of = _role_lookup(codec, channel_roles or {})
+    writer = _LogOut(Path(out)) if out is not None else None
+    csv = _CsvStream(Path(csv_dir) / "signals.csv", columns) if csv_dir is not None else None
+    kept: list[list[float]] = []
+    status = SimStatus()
+    it: Iterator[can.Message] = iter(source)
+    try:
+        pending = next(it, None)
+        if pending is None:
+            raise LogError(f"{source.path}: expected CAN frames, but the log holds none")
+        t0 = pending.timestamp
+        result.t0 = t0
+        tick = 0
+        feed = codec.feed
+        while pending is not None:
+            limit = t0 + tick * h + TICK_SLACK_S
+            while pending is not None and pending.timestamp <= limit:
+                feed(pending, pending.timestamp - t0, role_of(pending))
+                if on_frame is not None:
+                    on_frame(pending, pending.timestamp - t0)
+                if writer is not None and include_inputs:
+                    writer.write(pending)
+                pending = next(it, None)
+            t = tick * h
+            y = plant.step(codec.inputs(t))
+            if writer is not None:
+                for _role, msg in codec.frames_due(tick, h, y, status, timestamp=t0 + t):
+                    writer.write(msg)
+            if tick % every == 0 and (csv is not None or keep):
+                row = [y[c] for c in columns]
+                if csv is not None:
+                    csv.add(row)
+                if keep:
+                    kept.append(row)
+            tick += 1
+        result.steps = tick
+        result.duration_s = tick * h
+    finally:
+        if writer is not None:
+            writer.close()
+            result.out = writer.path
+        if csv is not None:
+            csv.close()
+            result.csv = csv.path
+    result.frames = source.frames
+    result.skipped = source.skipped
+    result.issues = list(source.issues)
+    result.counters = codec.counters
+    if keep:
+        result.data = np.asarray(kept, dtype=float).reshape(-1, len(columns))
+    LOG.info(
+        "%s: %d frames, %d steps (%.3f s), %d skipped; %s",
+        source.path, result.frames, result.steps, result.duration_s, result.skipped, codec.log_summary(),
+    )
+    return result
+
+
+def _role_lookup(codec: Codec, channel_roles: Mapping[str, str]) -> Callable[[can.Message], str]:
+    """A frame's bus role: by its channel when mapped, else the role that subscribes its id (main first)."""
+    by_key: dict[int, str] = {}
+    for role in reversed(codec.roles):
+        for f in codec.receive_filters(role):
+            by_key[(f["can_id"] << 1) | (1 if f["extended"] else 0)] = role
+    roles = dict(channel_roles)
+
+    def role_of(msg: can.Message) -> str:
+        if roles:
+            r = roles.get(str(msg.channel))
+            if r is not None:
+                return r
+        return by_key.get((msg.arbitration_id << 1) | (1 if msg.is_extended_id else 0), "main")
+
+    return role_of
+
+
+# -- many logs -------------------------------------------------------------------
+
+
+def log_files(paths: Iterable[str | Path]) -> list[Path]:
+    """Every log among ``paths``; a folder contributes its log files (sorted, not recursive)."""
+    from can.io.player import MESSAGE_READERS
+
+    out: list[Path] = []
+    for p in map(Path, paths):
+        if p.is_dir():
+            out.extend(
+                sorted(f for f in p.iterdir() if f.is_file() and log_suffix(f) in MESSAGE_READERS)
+            )
+        else:
+            out.append(p)
+    return out
+
+
+def output_paths(logs: Sequence[Path], out: Path | None, csv_dir: Path | None,
+                 out_suffix: str | None) -> list[tuple[Path | None, Path | None]]:
+    """Where each log's outputs go: for one log ``out``/``csv_dir`` as given, for several one per log in them."""
+    if len(logs) == 1:
+        return [(out, csv_dir)]
+    stems = _unique_stems(logs)
+    pairs: list[tuple[Path | None, Path | None]] = []
+    for log, stem in zip(logs, stems):
+        suffix = out_suffix or "".join(log.suffixes[-2:] if log.suffix.lower() == ".gz" else log.suffixes[-1:])
+        pairs.append((out / f"{stem}-replay{suffix}" if out is not None else None,
+                      csv_dir / stem if csv_dir is not None else None))
+    return pairs
+
+
+def _unique_stems(logs: Sequence[Path]) -> list[str]:
+    seen: dict[str, int] = {}
+    out = []
+    for log in logs:
+        stem = log.name.split(".")[0] or "log"
+        n = seen.get(stem, 0)
+        seen[stem] = n + 1
+        out.append(stem if n == 0 else f"{stem}-{n}")
+    return out
+
+
+def _replay_job(job: tuple[Any, ...]) -> ReplayResult | LogError:
+    path, config_source, config_raw, kwargs = job
+    from auxhil.config import config_from_data
+
+    config = config_from_data(config_raw, source=config_source)
+    try:
+        result = replay_log(path, config, **kwargs)
+    except LogError as err:
+        return err
+    result.data = None if not kwargs.get("keep") else result.data
+    return result
+
+
+def replay_many(
+    logs: Sequence[Path],
+    config: Config,
+    outputs: Sequence[tuple[Path | None, Path | None]],
+    jobs: int | None = None,
+    **kwargs: Any,
+) -> list[ReplayResult | LogError]:
+    """Replay ``logs`` in parallel processes (``jobs``, default every core); results in input order.
+
+    A log that cannot be read gives its :class:`LogError` in its place; the others go on.
+    """
+    work = [
+        (str(log), config.source, dict(config.raw), {**kwargs, "out": out, "csv_dir": csv})
+        for log, (out, csv) in zip(logs, outputs)
+    ]
+    n = min(len(work), jobs or os.cpu_count() or 1)
+    if n <= 1:
+        return [_replay_job(w) for w in work]
+    import multiprocessing
+
+    ctx = multiprocessing.get_context("spawn")
+    with ctx.Pool(n) as pool:
+        return pool.map(_replay_job, work, chunksize=1)
+
+
+# -- real time -----------------------------------------------------------------------
+
+
+@dataclass
+class PlayStats:
+    """What a real-time play did."""
+
+    #: frames sent
+    sent: int = 0
+    #: sends that failed (counted, not retried)
+    failed: int = 0
+    #: gaps longer than ``max_gap_s`` that were shortened
+    gaps_shortened: int = 0
+    #: frames sent later than ``late_after_s`` after their deadline
+    late: int = 0
+    #: passes over the logs
+    passes: int = 0
+
+
+class RealtimePlayer:
+    """Plays log frames onto buses at their original pace (``canplayer`` / the CANoe replay block).
+
+    * ``start``: ``"now"`` sends the first frame at once; ``"offset"`` first
+      waits the first frame's offset from the start of the measurement (its
+      timestamp when the log's timestamps are relative, nothing when absolute);
+    * ``loops``: passes over the logs (0 = until stopped);
+    * ``channel_map``: log channel (as text) -> name of a bus in ``buses``;
+      frames of other channels go to the ``"default"`` bus;
+    * ``max_gap_s``: a gap between two frames longer than this is shortened to
+      it, so a pause in the recording does not stall the player;
+    * deadlines are absolute (``start + frame offset``) on ``clock``; a late
+      frame is sent at once and counted, never shifting the ones after it.
+    """
+
+    def __init__(
+        self,
+        logs: Sequence[Path],
+        buses: Mapping[str, can.BusABC],
+        clock: Any,
+        *,
+        start: str = "now",
+        loops: int = 1,
+        channel_map: Mapping[str, str] | None = None,
+        max_gap_s: float = 1.0,
+        skip_bad: bool = False,
+        late_after_s: float = 0.005,
+    ) -> None:
+        if start not in ("now", "offset"):
+            raise LogError(f"--start: expected 'now' or 'offset', but got {start!r}")
+        if "default" not in buses:
+            raise LogError("expected a 'default' bus to play onto")
+        self.logs = list(logs)
+        self.buses = dict(buses)
+        self.clock = clock
+        self.start = start
+        self.loops = loops
+        self.channel_map = dict(channel_map or {})
+        self.max_gap_s = max_gap_s
+        self.skip_bad = skip_bad
+        self.late_after_s = late_after_s
+        self.stats = PlayStats()
+        self._stop = False
+        for ch, name in self.channel_map.items():
+            if name not in self.buses:
+                raise LogError(
+                    f"--map-channel {ch}={name}: expected a bus name of {sorted(self.buses)}, but got {name!r}"
+                )
+
+    def stop(self) -> None:
+        """Ask :meth:`run` to return after the frame it is waiting for (safe from a signal handler)."""
+        self._stop = True
+
+    def run(self) -> PlayStats:
+        """Play until the loops are done or :meth:`stop` is called."""
+        clock = self.clock
+        base = clock.now()
+        play_t = 0.0  # play time of the previous frame, s (gaps shortened)
+        first_pass = True
+        n = 0
+        while not self._stop and (self.loops == 0 or n < self.loops):
+            n += 1
+            self.stats.passes = n
+            for log in self.logs:
+                prev_ts: float | None = None
+                for msg in LogSource(log, skip_bad=self.skip_bad):
+                    if self._stop:
+                        return self.stats
+                    if prev_ts is None:
+                        lead = 0.0
+                        if first_pass and self.start == "offset" and msg.timestamp < 1e9:
+                            lead = max(0.0, msg.timestamp)
+                        elif not first_pass:
+                            lead = 0.0
+                        play_t += lead
+                        first_pass = False
+                    else:
+                        gap = msg.timestamp - prev_ts
+                        if gap > self.max_gap_s:
+                            gap = self.max_gap_s
+                            self.stats.gaps_shortened += 1
+                        play_t += max(0.0, gap)
+                    prev_ts = msg.timestamp
+                    deadline = base + play_t
+                    now = clock.now()
+                    if now < deadline:
+                        clock.sleep_until(deadline)
+                    elif now - deadline > self.late_after_s:
+                        self.stats.late += 1
+                    self._send(msg)
+        return self.stats
+
+    def _send(self, msg: can.Message) -> None:
+        name = self.channel_map.get(str(msg.channel), "default")
+        bus = self.buses[name]
+        out = can.Message(
+            arbitration_id=msg.arbitration_id, is_extended_id=msg.is_extended_id, is_remote_frame=msg.is_remote_frame,
+            is_error_frame=msg.is_error_frame, is_fd=msg.is_fd, bitrate_switch=msg.bitrate_switch, dlc=msg.dlc,
+            data=msg.data, check=False,
+        )
+        try:
+            bus.send(out, timeout=0.01)
+            self.stats.sent += 1
+        except (can.CanError, OSError, ValueError) as err:
+            self.stats.failed += 1
+            if self.stats.failed == 1 or self.stats.failed % 1000 == 0:
+                LOG.warning("send failed (%d so far): %s", self.stats.failed, err)
+

@@ -1,0 +1,99 @@
+"""Bad logs: a clear error naming file and line (or byte), or with skip_bad the rest replayed and counted."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import can
+import pytest
+
+from auxhil.errors import LogError
+from auxhil.logread import LogSource
+from auxhil.replay import replay_log
+
+from .replay_support import scenario, write_ecu_log
+
+
+def _corrupt_line(path: Path, index: int) -> int:
+    """Garble the ``index``-th frame line of a text log; return its 1-based line number."""
+    lines = path.read_text().splitlines(keepends=True)
+    frame_lines = [i for i, line in enumerate(lines) if "#" in line or " Rx " in line or " d " in line]
+    i = frame_lines[index]
+    lines[i] = lines[i].replace("1", "Z", 3)
+    path.write_text("".join(lines))
+    return i + 1
+
+
+@pytest.mark.parametrize("suffix", [".log", ".asc"])
+def test_corrupted_text_line_is_named(tmp_path: Path, suffix: str) -> None:
+    log = write_ecu_log(tmp_path / f"bad{suffix}")
+    line = _corrupt_line(log, 100)
+    with pytest.raises(LogError, match=rf"bad\{suffix}:{line}: expected a readable \{suffix} record"):
+        replay_log(log, scenario().config)
+
+
+@pytest.mark.parametrize("suffix", [".log", ".asc"])
+def test_skip_bad_replays_the_rest_and_counts(tmp_path: Path, suffix: str) -> None:
+    log = write_ecu_log(tmp_path / f"bad{suffix}")
+    total = len(list(can.LogReader(str(log))))
+    line_a = _corrupt_line(log, 100)
+    line_b = _corrupt_line(log, 300)
+    res = replay_log(log, scenario().config, skip_bad=True)
+    assert res.skipped == 2
+    assert res.frames == total - 2  # every other frame, also after the bad lines
+    assert [i.split(": ")[0] for i in res.issues] == [f"{log}:{line_a}", f"{log}:{line_b}"]
+
+
+def test_error_keeps_what_was_already_written(tmp_path: Path) -> None:
+    log = write_ecu_log(tmp_path / "bad.log")
+    _corrupt_line(log, 200)
+    out = tmp_path / "out.blf"
+    with pytest.raises(LogError):
+        replay_log(log, scenario().config, out=out, csv_dir=tmp_path / "csv")
+    written = list(can.LogReader(str(out)))  # closed properly: a complete, readable file
+    assert len(written) > 200
+    assert len((tmp_path / "csv" / "signals.csv").read_text().splitlines()) > 100
+
+
+def test_truncated_blf_is_named_with_its_byte_offset(tmp_path: Path) -> None:
+    log = write_ecu_log(tmp_path / "full.blf")
+    data = log.read_bytes()
+    cut = tmp_path / "cut.blf"
+    cut.write_bytes(data[: len(data) * 2 // 3])
+    with pytest.raises(LogError, match=r"cut\.blf: byte \d+ \(after record \d+\)"):
+        replay_log(cut, scenario().config)
+    src = LogSource(cut, skip_bad=True)
+    frames = list(src)
+    assert src.skipped == 1
+    assert 0 < len(frames) < len(list(can.LogReader(str(log))))
+
+
+def test_corrupted_blf_container_costs_only_its_own_frames(tmp_path: Path) -> None:
+    frames = [can.Message(timestamp=0.001 * i, arbitration_id=0x123, is_extended_id=False, data=bytes([i % 256] * 8))
+              for i in range(3000)]
+    path = tmp_path / "small.blf"
+    with can.BLFWriter(str(path), max_container_size=4096) as w:
+        for msg in frames:
+            w.on_message_received(msg)
+    data = bytearray(path.read_bytes())
+    first = data.find(b"LOBJ")
+    middle = data.find(b"LOBJ", len(data) // 2)
+    data[middle + 40 : middle + 80] = b"\xff" * 40  # inside one compressed container
+    path.write_bytes(bytes(data))
+    assert first > 0
+    with pytest.raises(LogError, match=r"small\.blf: byte \d+"):
+        list(LogSource(path))
+    src = LogSource(path, skip_bad=True)
+    got = list(src)
+    assert src.skipped == 1
+    assert len(frames) - 200 < len(got) < len(frames)  # one container (~ 4 kB, ~ 90 frames) lost
+    assert got[-1].data == frames[-1].data  # reading went on after it
+
+
+def test_missing_log_and_unknown_format_are_clear(tmp_path: Path) -> None:
+    with pytest.raises(LogError, match="does not exist"):
+        replay_log(tmp_path / "none.asc", scenario().config)
+    odd = tmp_path / "x.xyz"
+    odd.write_text("hello")
+    with pytest.raises(LogError, match="expected a log format python-can reads"):
+        replay_log(odd, scenario().config)
