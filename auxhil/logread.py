@@ -197,8 +197,13 @@ class LogSource:
         header_size = struct.unpack_from("<I", head, 4)[0]
         with self.path.open("rb") as fh:
             header = fh.read(header_size)
+        declared = struct.unpack_from("<Q", header, 16)[0] if len(header) >= 24 else 0  # file size field
+        actual = self.path.stat().st_size
+        if declared > max(actual, header_size):  # the writer's final header promises more than there is
+            self._bad(f"{self.path}: byte {actual}", ValueError(f"truncated: the header says {declared} bytes"))
         offset = header_size
         count = 0
+        failed_at = -1
         while True:
             stream = _Spliced(self.path.open("rb", buffering=1 << 16), header, offset)
             try:
@@ -215,7 +220,9 @@ class LogSource:
             except Exception as err:  # BLFParseError, zlib.error, struct.error
                 pos = stream.tell()
                 where = f"{self.path}: byte {pos} (after record {count})"
-                self._bad(where, err)
+                if count != failed_at:  # a new bad region (objects straddle containers: one loss, several errors)
+                    self._bad(where, err)
+                failed_at = count
                 nxt = self._next_object(pos)
                 if nxt is None:
                     return

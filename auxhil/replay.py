@@ -133,16 +133,26 @@ class _LogOut:
 
 def _fix_asc_date(path: Path, timestamp: float) -> None:
     """Replace the ``date`` line python-can's ASCWriter stamps with the wall clock by the log's start."""
+    import shutil
+
     from can.io.asc import ASCWriter
 
     dt = datetime.fromtimestamp(max(0.0, timestamp))
-    stamp = dt.strftime(ASCWriter.FORMAT_DATE.format(dt.microsecond // 1000 % 1000))  # as ASCWriter formats it
+    stamp = dt.strftime(ASCWriter.FORMAT_DATE.format(f"{dt.microsecond // 1000:03d}"))
+    new = f"date {stamp}\n".encode()
     with path.open("r+b") as fh:
         first = fh.readline()
-        new = f"date {stamp}\n".encode()
-        if first.startswith(b"date ") and len(new) == len(first):
+        if not first.startswith(b"date "):
+            return
+        if len(new) == len(first):
             fh.seek(0)
             fh.write(new)
+            return
+        tmp = path.with_name(path.name + ".tmp")
+        with tmp.open("wb") as out:
+            out.write(new)
+            shutil.copyfileobj(fh, out, 1 << 20)
+    tmp.replace(path)
 
 
 def replay_log(
@@ -188,9 +198,11 @@ def replay_log(
         result.t0 = t0
         tick = 0
         feed = codec.feed
+        last_in = t0
         while pending is not None:
             limit = t0 + tick * h + TICK_SLACK_S
             while pending is not None and pending.timestamp <= limit:
+                last_in = max(last_in, pending.timestamp)
                 feed(pending, pending.timestamp - t0, role_of(pending))
                 if on_frame is not None:
                     on_frame(pending, pending.timestamp - t0)
@@ -200,7 +212,8 @@ def replay_log(
             t = tick * h
             y = plant.step(codec.inputs(t))
             if writer is not None:
-                for _role, msg in codec.frames_due(tick, h, y, status, timestamp=t0 + t):
+                # stamped at the tick, or at the slack-late input frame just written (time order)
+                for _role, msg in codec.frames_due(tick, h, y, status, timestamp=max(t0 + t, last_in)):
                     writer.write(msg)
             if tick % every == 0 and (csv is not None or keep):
                 row = [y[c] for c in columns]
@@ -241,12 +254,23 @@ def _role_lookup(codec: Codec, channel_roles: Mapping[str, str]) -> Callable[[ca
 
     def role_of(msg: can.Message) -> str:
         if roles:
-            r = roles.get(str(msg.channel))
+            r = lookup_channel(roles, msg.channel)
             if r is not None:
                 return r
         return by_key.get((msg.arbitration_id << 1) | (1 if msg.is_extended_id else 0), "main")
 
     return role_of
+
+
+def lookup_channel(table: Mapping[str, str], channel: Any) -> str | None:
+    """``table[channel]`` where a key matches the channel as the reader gives it (``can1``, ``1``, ``vcan1``)
+    or its trailing number (so ``1`` matches ``can1``)."""
+    key = str(channel)
+    hit = table.get(key)
+    if hit is None and key and key[-1].isdigit():
+        digits = key[len(key.rstrip("0123456789")) :]
+        hit = table.get(str(int(digits)))
+    return hit
 
 
 # -- many logs -------------------------------------------------------------------
@@ -442,7 +466,7 @@ class RealtimePlayer:
         return self.stats
 
     def _send(self, msg: can.Message) -> None:
-        name = self.channel_map.get(str(msg.channel), "default")
+        name = lookup_channel(self.channel_map, msg.channel) or "default" if self.channel_map else "default"
         bus = self.buses[name]
         out = can.Message(
             arbitration_id=msg.arbitration_id, is_extended_id=msg.is_extended_id, is_remote_frame=msg.is_remote_frame,

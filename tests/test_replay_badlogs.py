@@ -15,11 +15,16 @@ from .replay_support import scenario, write_ecu_log
 
 
 def _corrupt_line(path: Path, index: int) -> int:
-    """Garble the ``index``-th frame line of a text log; return its 1-based line number."""
+    """Make the last data byte of the ``index``-th frame line of a text log not hex; return its line number."""
     lines = path.read_text().splitlines(keepends=True)
-    frame_lines = [i for i, line in enumerate(lines) if "#" in line or " Rx " in line or " d " in line]
+    frame_lines = [i for i, line in enumerate(lines) if "#" in line or " Rx " in line]
     i = frame_lines[index]
-    lines[i] = lines[i].replace("1", "Z", 3)
+    text = lines[i].rstrip("\n")
+    if "#" in text:  # candump: (ts) can0 123#11223344 -> ...#112233zz
+        lines[i] = text[:-2] + "zz\n"
+    else:  # ASC: ... Rx d 8 01 02 ... -> the last byte zz
+        head, _, _last = text.rpartition(" ")
+        lines[i] = head + " zz\n"
     path.write_text("".join(lines))
     return i + 1
 
@@ -60,7 +65,7 @@ def test_truncated_blf_is_named_with_its_byte_offset(tmp_path: Path) -> None:
     data = log.read_bytes()
     cut = tmp_path / "cut.blf"
     cut.write_bytes(data[: len(data) * 2 // 3])
-    with pytest.raises(LogError, match=r"cut\.blf: byte \d+ \(after record \d+\)"):
+    with pytest.raises(LogError, match=r"cut\.blf: byte \d+: expected a readable \.blf record, but got truncated"):
         replay_log(cut, scenario().config)
     src = LogSource(cut, skip_bad=True)
     frames = list(src)
@@ -85,8 +90,8 @@ def test_corrupted_blf_container_costs_only_its_own_frames(tmp_path: Path) -> No
         list(LogSource(path))
     src = LogSource(path, skip_bad=True)
     got = list(src)
-    assert src.skipped == 1
-    assert len(frames) - 200 < len(got) < len(frames)  # one container (~ 4 kB, ~ 90 frames) lost
+    assert src.skipped == 1  # one bad region (its errors in the straddling objects after it are one loss)
+    assert len(frames) - 400 < len(got) < len(frames)  # about one container (~ 4 kB, ~ 300 frames) lost
     assert got[-1].data == frames[-1].data  # reading went on after it
 
 

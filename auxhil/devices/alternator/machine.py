@@ -279,7 +279,7 @@ def _segment(
 
 
 #: most topology events one step resolves inside itself
-_MAX_SEGMENTS = 4
+_MAX_SEGMENTS = 8
 
 
 def stator_step(

@@ -22,9 +22,8 @@ POINTS = [(1800.0, 7.0), (3000.0, 4.0), (6000.0, 6.0), (9000.0, 2.5)]
 
 @pytest.mark.parametrize(
     ("rotor_rpm", "i_f", "h"),
-    [(*p, 2e-5) for p in POINTS]
-    # the real-time substep: up to 0.6 electrical rad per step (6000 rotor rpm)
-    + [(*p, 1.6e-4) for p in POINTS[:3]],
+    # the fine mil step, and the real-time substep (0.9 electrical rad per step at 9000 rotor rpm)
+    [(*p, 2e-5) for p in POINTS] + [(*p, 1.6e-4) for p in POINTS],
 )
 def test_mil_mean_torque_times_speed_is_dc_power_plus_losses(rotor_rpm: float, i_f: float, h: float) -> None:
     """mean(T) w_m = V_dc I_dc + R sum i^2 + 2 V_d I_dc + T_f w_m, cycle-averaged, within 1%."""
