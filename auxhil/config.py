@@ -20,10 +20,10 @@ from typing import Any, Literal, TypeVar
 
 import yaml
 
+from auxhil.bus.mapping import MappingParams
 from auxhil.errors import ConfigError
 from auxhil.params import Checks, build_into
 from auxhil.plant.belt import BeltParams
-from auxhil.bus.mapping import MappingParams
 from auxhil.runtime.busparams import BusParams
 from auxhil.signals import INPUTS
 

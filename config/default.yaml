@@ -173,7 +173,7 @@ alternator:
   rotor_resistance_ohm: 2.0              # ohm; estimate: 1.8-2.8 ohm field windings, ~7 A at 14 V (inputs.alternator_exc_limit_a 7.5 A)
   rotor_leakage_inductance_h: 0.05       # H; estimate: L_r = 0.25 H, field time constant L_r/R_r = 125 ms (typ. 0.1-0.2 s)
   rotor_magnetizing_inductance_h: 0.2    # H; estimate: see rotor_leakage_inductance_h
-  coupling_coefficient: 0.62             # -; estimate: L_sr = k sqrt(L_mr L_ms) = 1.75 mH, cut-in ~1200 rotor rpm at full field
+  coupling_coefficient: 0.62             # -; estimate: L_sr = k sqrt(L_mr L_ms) = 1.75 mH, cut-in ~1170 rotor rpm at full field
   diode_forward_drop_v: 0.8              # V; data sheet: automotive press-fit rectifier diodes ~0.8-1.0 V at rated current
   freewheel_diode_drop_v: 0.7            # V; estimate: silicon freewheeling diode in the regulator
   dc_link_capacitance_f: 1.0e-3          # F; estimate: suppression capacitor plus ECU input capacitance on B+ (thesis 4.2.3 further work)

@@ -242,13 +242,21 @@ class FrameLayout:
         return out
 
     def pack(self, values: Sequence[float]) -> bytes:
-        """A frame with :attr:`names` (every signal of the message) set to ``values``."""
+        """A frame with :attr:`names` (every signal of the message) set to ``values``.
+
+        A non-finite value raises :class:`ValueError` (never a frame with NaN in it).
+        """
         if not self.fast:
+            for v in values:
+                if not isfinite(v):
+                    raise ValueError(f"expected finite values, but got {v!r}")
             data: bytes = self.message.encode(dict(zip(self.names, values)), scaling=True, padding=False, strict=False)
             return data
         lit = 0
         big_int = 0
         for (big, shift, mask, _, _, _, _, to_raw), v in zip(self.fields, values):
+            if not isfinite(v):
+                raise ValueError(f"expected finite values, but got {v!r}")
             raw = to_raw(v) & mask
             if big:
                 big_int |= raw << shift
@@ -262,17 +270,21 @@ class CycleGrid:
     """When a cyclic message is due: at the first tick at or after each multiple of its cycle.
 
     Integer nanoseconds throughout, so an hour of ticks does not drift.  A
-    skipped tick (overrun) sends once on the next one, never a burst.
+    skipped tick (overrun) sends once on the next one, never a burst.  The
+    grid may start ``phase_ticks`` frames late, so that messages of one
+    sender do not all fall on the same frame (the burst would set the
+    worst-case frame time); the cycle stays exact.
     """
 
-    __slots__ = ("cycle_ns", "next_index")
+    __slots__ = ("cycle_ns", "next_index", "phase_ticks")
 
-    def __init__(self, cycle_s: float) -> None:
+    def __init__(self, cycle_s: float, phase_ticks: int = 0) -> None:
         self.cycle_ns = max(1, round(cycle_s * 1e9))
+        self.phase_ticks = phase_ticks
         self.next_index = 0
 
     def due(self, tick: int, frame_ns: int) -> bool:
-        t_ns = tick * frame_ns
+        t_ns = (tick - self.phase_ticks) * frame_ns
         if t_ns >= self.next_index * self.cycle_ns:
             self.next_index = t_ns // self.cycle_ns + 1
             return True
@@ -380,11 +392,11 @@ class TxMessage:
 
     __slots__ = ("alive", "alive_pos", "base", "grid", "kind", "layout", "message", "role", "slots", "static")
 
-    def __init__(self, message: Any, role: str, alive: str | None, kind: str) -> None:
+    def __init__(self, message: Any, role: str, alive: str | None, kind: str, phase_ticks: int = 0) -> None:
         self.message = message
         self.role = role
         self.kind = kind
-        self.grid = CycleGrid((message.cycle_time or 0) / 1000.0)
+        self.grid = CycleGrid((message.cycle_time or 0) / 1000.0, phase_ticks)
         names = [sig.name for sig in message.signals]
         self.layout = FrameLayout(message, names)
         self.alive = AliveCounter(alive, message.get_signal_by_name(alive)) if alive else None
@@ -403,14 +415,11 @@ class TxMessage:
         """``values`` (layout order, alive counter filled in here) as frame data; non-finite -> CodecError."""
         if self.alive is not None:
             values[self.alive_pos] = self.alive.next()
-        for v in values:
-            if not isfinite(v):
-                names = [n for n, x in zip(self.layout.names, values) if not isfinite(x)]
-                raise CodecError(f"{self.message.name}: expected finite values, but got {names} non-finite")
         try:
             return self.layout.pack(values)
         except (ValueError, OverflowError, TypeError) as err:
-            raise CodecError(f"{self.message.name}: cannot encode {values!r}: {err}") from err
+            shown = dict(zip(self.layout.names, values))
+            raise CodecError(f"{self.message.name}: cannot encode {shown!r}: {err}") from err
 
 
 @dataclass(frozen=True)
@@ -637,7 +646,7 @@ class Codec:
                     ok = False
             if not ok:
                 continue
-            tx = TxMessage(msg, omap.bus, omap.alive, "outputs")
+            tx = TxMessage(msg, omap.bus, omap.alive, "outputs", phase_ticks=len(self._tx))
             for sname, oname in omap.signals.items():
                 if oname in outputs:
                     tx.add(sname, oname, omap.factors.get(sname, 1.0))
@@ -670,7 +679,7 @@ class Codec:
                 elif fname != "alive":
                     fields_out[fname] = sname
             if ok:
-                tx = TxMessage(msg, smap.bus, smap.alive, kind)
+                tx = TxMessage(msg, smap.bus, smap.alive, kind, phase_ticks=len(self._tx))
                 for fname, sname in fields_out.items():
                     tx.add(sname, fname)
                 self._tx.append(tx)

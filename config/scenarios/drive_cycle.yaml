@@ -23,5 +23,6 @@ inputs:
   # steering: a few lane changes while cruising, a parking manoeuvre (high torque at idle) at 47-57 s
   steering_torque_nm: [[0, 0], [16, 0], [17, 2], [18, -2], [19, 0], [27, 0], [28, 3], [29, 0],
                        [47, 0], [48, 6], [51, 6], [52, -6], [56, -6], [57, 0], [60, 0]]
-  # the ECU closes the bypass valve at speed (less assist), opens it for parking
-  pump_valve_duty: [[0, 0], [13, 0], [15, 0.6], [38, 0.6], [42, 0], [60, 0]]
+  # speed-sensitive assist (thesis 2.3.2: low duty = bypass open = less assist): the ECU
+  # keeps the valve closed (full assist) at low speed and parking, opens it partly at speed
+  pump_valve_duty: [[0, 1], [13, 1], [15, 0.4], [38, 0.4], [42, 1], [60, 1]]

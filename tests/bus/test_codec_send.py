@@ -17,6 +17,16 @@ def _outputs(codec: Codec, value: float = 1.0) -> dict[str, float]:
     return {name: value for name in codec.output_names}
 
 
+def _first_frames(codec: Codec, outs: dict[str, float], status: SimStatus | None = None) -> dict[int, tuple[str, object]]:
+    """The first frame of every sent message (their grids start staggered by one frame each)."""
+    first: dict[int, tuple[str, object]] = {}
+    for tick in range(len(codec.sent_messages)):
+        for role, msg in codec.frames_due(tick, H, outs, status or SimStatus()):
+            first.setdefault(msg.arbitration_id, (role, msg))
+    assert len(first) == len(codec.sent_messages)
+    return first
+
+
 def test_each_message_is_sent_at_its_cycle_time_over_simulated_time(codec: Codec) -> None:
     """10 s of ticks: a 10 ms message 1000 times, 20 ms 500, 100 ms 100 (plus the one at t = 0)."""
     counts: Counter[str] = Counter()
@@ -27,7 +37,9 @@ def test_each_message_is_sent_at_its_cycle_time_over_simulated_time(codec: Codec
             counts[codec_name(codec, msg)] += 1
     for tx in codec.sent_messages:
         cycle_s = tx.message.cycle_time / 1000.0
-        assert counts[tx.message.name] == math.ceil(n * H / cycle_s - 1e-9), tx.message.name
+        span = (n - tx.grid.phase_ticks) * H  # the grid starts phase_ticks frames late
+        assert counts[tx.message.name] == math.ceil(span / cycle_s - 1e-9), tx.message.name
+    assert sorted(t.grid.phase_ticks for t in codec.sent_messages) == list(range(len(codec.sent_messages)))
 
 
 def codec_name(codec: Codec, msg) -> str:
@@ -47,6 +59,12 @@ def test_cycle_grid_does_not_drift_over_an_hour(cycle_ms: int) -> None:
     assert sends[n] == -(-n * cycle_ns // frame_ns)  # ceil(n C / F): exact, no accumulated error
     late = max(t * frame_ns - i * cycle_ns for i, t in enumerate(sends))
     assert 0 <= late < frame_ns  # each send within one frame after its grid point
+
+
+def test_a_phase_shifts_the_grid_by_whole_frames() -> None:
+    grid = CycleGrid(0.010, phase_ticks=3)
+    sends = [t for t in range(20) if grid.due(t, 1_600_000)]
+    assert sends == [3, 10, 16]  # 3 + ceil(n x 6.25)
 
 
 def test_a_skipped_tick_sends_once_not_a_burst() -> None:
@@ -71,7 +89,7 @@ def test_alive_counter_increments_by_one_per_send_and_wraps(codec: Codec) -> Non
 def test_encoded_outputs_decode_to_the_plant_values_within_quantisation(codec: Codec) -> None:
     outs = _outputs(codec, 0.0)
     outs.update(pump_torque_nm=12.345, crank_load_torque_nm=-45.67, battery_voltage_v=13.987, pump_pressure_bar=87.6)
-    frames = {m.arbitration_id: m for _r, m in codec.frames_due(0, H, outs, SimStatus())}
+    frames = {k: m for k, (_r, m) in _first_frames(codec, outs).items()}
     torques = codec.message("SIM_Torques").decode(frames[codec.message("SIM_Torques").frame_id].data)
     assert torques["PumpTorque"] == pytest.approx(12.345, abs=0.01)  # 0.02 Nm per bit
     assert torques["CrankLoadTorque"] == pytest.approx(-45.67, abs=0.01)
@@ -84,10 +102,11 @@ def test_encoded_outputs_decode_to_the_plant_values_within_quantisation(codec: C
 def test_non_finite_output_is_replaced_by_the_last_value_and_counted(codec: Codec) -> None:
     outs = _outputs(codec, 0.0)
     outs["pump_torque_nm"] = 10.0
-    codec.frames_due(0, H, outs, SimStatus())
+    tq_phase = next(t.grid.phase_ticks for t in codec.sent_messages if t.message.name == "SIM_Torques")
+    codec.frames_due(tq_phase, H, outs, SimStatus())
     outs["pump_torque_nm"] = math.nan
     outs["crank_load_torque_nm"] = math.inf
-    frames = {m.arbitration_id: m for _r, m in codec.frames_due(7, H, outs, SimStatus())}
+    frames = {m.arbitration_id: m for _r, m in codec.frames_due(tq_phase + 7, H, outs, SimStatus())}
     tq = codec.message("SIM_Torques")
     decoded = tq.decode(frames[tq.frame_id].data)
     assert decoded["PumpTorque"] == pytest.approx(10.0)
@@ -98,7 +117,7 @@ def test_non_finite_output_is_replaced_by_the_last_value_and_counted(codec: Code
 def test_out_of_range_output_is_clamped_to_the_signal(codec: Codec) -> None:
     outs = _outputs(codec, 0.0)
     outs["pump_torque_nm"] = 1e6
-    frames = {m.arbitration_id: m for _r, m in codec.frames_due(0, H, outs, SimStatus())}
+    frames = {k: m for k, (_r, m) in _first_frames(codec, outs).items()}
     tq = codec.message("SIM_Torques")
     assert tq.decode(frames[tq.frame_id].data)["PumpTorque"] == 320.0
     assert codec.counters.output_clamped >= 1
@@ -121,7 +140,7 @@ def test_encoding_a_non_finite_value_raises(codec: Codec, bad: float) -> None:
 def test_status_carries_overruns_worst_time_faults_and_timeouts(codec: Codec) -> None:
     codec.inputs(1.0)  # nothing received: every input timed out
     status = SimStatus(overruns=70000, worst_compute_us=123.4, fault_flags=0b101, bus_errors=300)
-    frames = {m.arbitration_id: m for _r, m in codec.frames_due(0, H, _outputs(codec), status)}
+    frames = {k: m for k, (_r, m) in _first_frames(codec, _outputs(codec), status).items()}
     st = codec.message("SIM_Status")
     decoded = st.decode(frames[st.frame_id].data)
     assert decoded["OverrunCount"] == 65535  # saturating
@@ -134,6 +153,6 @@ def test_status_carries_overruns_worst_time_faults_and_timeouts(codec: Codec) ->
 
 
 def test_lin_status_goes_to_the_lin_role(codec: Codec) -> None:
-    roles = {m.arbitration_id: r for r, m in codec.frames_due(0, H, _outputs(codec), SimStatus())}
+    roles = {k: r for k, (r, _m) in _first_frames(codec, _outputs(codec)).items()}
     assert roles[codec.message("LIN_AltStatus").frame_id] == "lin"
     assert roles[codec.message("SIM_Torques").frame_id] == "main"

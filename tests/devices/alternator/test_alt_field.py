@@ -69,3 +69,19 @@ def test_mil_field_ripple_is_at_the_pwm_frequency_and_hil_matches_its_mean() -> 
     np.testing.assert_allclose(
         q["alt_exc_current_a"][q["t"] > 0.4].mean(), r["alt_exc_current_a"][late].mean(), rtol=0.05
     )
+
+
+@pytest.mark.parametrize("h", [2e-5, 1.6e-4, 3e-4])
+@pytest.mark.parametrize("duty", [0.1, 0.37, 0.9])
+def test_pwm_on_time_is_exact_at_any_step(duty: float, h: float) -> None:
+    """Steps that straddle PWM periods still switch the field on for exactly duty x time."""
+    m = model("mil")
+    x = m.initial_state()
+    on_time = 0.0
+    n = round(0.1 / h)  # 40 PWM periods
+    for k in range(n):
+        on, period, latched = m._pwm_on_fraction(k * h, h, x, duty)
+        assert 0.0 <= on <= 1.0
+        on_time += on * h
+        x = x._replace(pwm_period=period, pwm_duty=latched)
+    np.testing.assert_allclose(on_time, duty * n * h, rtol=2e-3)

@@ -1,0 +1,112 @@
+"""Offline replay speed (issue 6): a 60 s emulated-ECU log replayed through the hil plant.
+
+Reports, in one run:
+
+* the replay's factor faster than real time (goal: >= 20),
+* the floor: merely reading and decoding the same log with python-can and
+  cantools (``LogReader`` + ``Database.decode_message`` of every known id),
+* the ratio replay time / floor time, and the plant-only time (the plant
+  stepped with the same inputs, no bus layer), which shows where the time goes.
+
+Usage: ``.venv/bin/python benchmarks/replay_bench.py [--seconds 60] [--format .blf] [--json]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+from pathlib import Path
+
+import can
+import cantools
+
+from auxhil.bus.codec import Codec
+from auxhil.ecu import EcuEmulator
+from auxhil.plant.plant import build_plant
+from auxhil.replay import replay_log
+from auxhil.scenario import scenario_from_data
+
+
+def _scenario(seconds: float) -> dict:
+    return {
+        "duration_s": seconds,
+        "inputs": {
+            "engine_speed_rpm": [[0, 800], [seconds * 0.3, 3000], [seconds * 0.6, 1500], [seconds, 2500]],
+            "electrical_load_w": [[0, 600], [seconds * 0.5, 600], [seconds * 0.5, 1800]],
+            "ac_clutch": [[0, 0], [seconds * 0.2, 0], [seconds * 0.2, 1]],
+            "ac_duty": 0.7,
+            "pump_valve_duty": [[0, 0.1], [seconds, 0.9]],
+            "steering_torque_nm": [[0, 0], [seconds * 0.4, 4], [seconds * 0.8, -4]],
+        },
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=60.0)
+    parser.add_argument("--format", default=".blf")
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args()
+
+    sc = scenario_from_data(_scenario(args.seconds))
+    config = sc.config
+    plant = build_plant(config)
+    codec = Codec.from_config(config, plant.output_names)
+    ecu = EcuEmulator(sc, codec)
+    h = config.runtime.frame_s
+    with tempfile.TemporaryDirectory() as tmp:
+        log = Path(tmp) / f"ecu60{args.format}"
+        with can.Logger(str(log)) as w:
+            for tick in range(ecu.ticks(h)):
+                for _role, msg in ecu.frames_due(tick, h):
+                    w.on_message_received(msg)
+
+        # floor: read + decode with python-can and cantools
+        dbs = [cantools.database.load_file(str(p)) for p in codec.database_paths]
+        t = time.perf_counter()
+        n_frames = 0
+        for msg in can.LogReader(str(log)):
+            n_frames += 1
+            for db in dbs:
+                try:
+                    db.decode_message(msg.arbitration_id, msg.data)
+                    break
+                except (KeyError, cantools.database.DecodeError):
+                    continue
+        floor_s = time.perf_counter() - t
+
+        t = time.perf_counter()
+        res = replay_log(log, config)
+        replay_s = time.perf_counter() - t
+
+        # plant only: the same number of steps with constant inputs
+        plant2 = build_plant(config)
+        u = sc.inputs_at(0.0)
+        t = time.perf_counter()
+        for _ in range(res.steps):
+            plant2.step(u)
+        plant_s = time.perf_counter() - t
+
+    figures = {
+        "log_seconds": res.duration_s,
+        "frames": n_frames,
+        "steps": res.steps,
+        "replay_s": replay_s,
+        "faster_than_real_time": res.duration_s / replay_s,
+        "floor_read_decode_s": floor_s,
+        "replay_over_floor": replay_s / floor_s,
+        "plant_only_s": plant_s,
+        "bus_layer_s": replay_s - plant_s,
+        "plant_step_us": plant_s / res.steps * 1e6,
+    }
+    if args.json:
+        print(json.dumps(figures, indent=2))
+    else:
+        for k, v in figures.items():
+            print(f"{k:>24}: {v:.4g}" if isinstance(v, float) else f"{k:>24}: {v}")
+
+
+if __name__ == "__main__":
+    main()
