@@ -199,9 +199,11 @@ class SimHarness:
         channel = f"auxhil-test-{os.getpid()}-{next(_channels)}"
         bus_overrides: dict[str, Any] = {"bus.interface": "virtual", "bus.channel": channel}
         base = config if config is not None else load_config()
-        if base.raw.get("bus", {}).get("lin_interface") is not None:
+        if overrides:
+            base = base.with_overrides(overrides)
+        if base.raw.get("bus", {}).get("lin_interface") is not None:  # a second (LIN) interface: virtual too
             bus_overrides.update({"bus.lin_interface": "virtual", "bus.lin_channel": channel + "-lin"})
-        self.config = base.with_overrides({**dict(overrides or {}), **bus_overrides})
+        self.config = base.with_overrides(bus_overrides)
         self.clock = FakeClock()
         output_names = build_plant(self.config, "hil").output_names
         #: the ECU side: send by signal name, read the simulator's frames

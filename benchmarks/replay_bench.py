@@ -81,12 +81,13 @@ def main() -> None:
         res = replay_log(log, config)
         replay_s = time.perf_counter() - t
 
-        # plant only: the same number of steps with constant inputs
+        # plant only: the same steps with the scenario's inputs (auxhil simulate's loop, no bus layer)
         plant2 = build_plant(config)
-        u = sc.inputs_at(0.0)
+        series = list(sc.inputs.items())
         t = time.perf_counter()
-        for _ in range(res.steps):
-            plant2.step(u)
+        for tick in range(res.steps):
+            tt = tick * h
+            plant2.step({name: s.at(tt) for name, s in series})
         plant_s = time.perf_counter() - t
 
     figures = {

@@ -18,7 +18,7 @@ def test_two_replays_are_byte_identical(tmp_path: Path, out_suffix: str) -> None
     log = write_ecu_log(tmp_path / "in.blf", jitter=seeded_jitter(0.5 * h))
     config = scenario().config
     a = replay_log(log, config, out=tmp_path / f"a{out_suffix}", csv_dir=tmp_path / "a")
-    b = replay_log(log, config, out=tmp_path / f"b{out_suffix}", csv_dir=tmp_path / "b")
+    replay_log(log, config, out=tmp_path / f"b{out_suffix}", csv_dir=tmp_path / "b")
     assert (tmp_path / f"a{out_suffix}").read_bytes() == (tmp_path / f"b{out_suffix}").read_bytes()
     assert (tmp_path / "a" / "signals.csv").read_bytes() == (tmp_path / "b" / "signals.csv").read_bytes()
     # the output holds the input frames and the simulator's frames, in time order

@@ -13,10 +13,6 @@ from auxhil.replay import RealtimePlayer
 from auxhil.runtime.clock import FakeClock
 
 
-class _Recording(FakeClock):
-    """A fake clock that notes the time of every send through the bus it wraps."""
-
-
 def _log(path: Path, stamps: list[float], channels: list[int] | None = None) -> Path:
     with can.Logger(str(path)) as w:
         for i, ts in enumerate(stamps):
@@ -29,7 +25,8 @@ def _play(tmp_path: Path, stamps: list[float], **kwargs) -> tuple[list[tuple[flo
     clock = FakeClock(start=100.0)
     sent: list[tuple[float, int, str]] = []
     with can.Bus(interface="virtual", channel="rt-a") as a, can.Bus(interface="virtual", channel="rt-b") as b, \
-         can.Bus(interface="virtual", channel="rt-a") as watch_a, can.Bus(interface="virtual", channel="rt-b") as watch_b:
+         can.Bus(interface="virtual", channel="rt-a") as watch_a, \
+         can.Bus(interface="virtual", channel="rt-b") as watch_b:
         orig_send = {}
         for name, bus in (("default", a), ("rt-b", b)):
             orig_send[name] = bus.send

@@ -26,7 +26,7 @@ def reference() -> simulate.SimResult:
     return simulate.run(quantised_scenario(codec))
 
 
-@pytest.mark.parametrize("suffix", [".asc", ".blf", ".log"])
+@pytest.mark.parametrize("suffix", [".asc", ".blf", ".log", ".mf4", ".trc", ".csv"])
 def test_replay_equals_simulate_of_the_quantised_scenario(tmp_path: Path, suffix: str,
                                                           reference: simulate.SimResult) -> None:
     """Frames stamped on the frame grid: every step sees exactly the commands `simulate` gives it.

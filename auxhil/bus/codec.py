@@ -534,6 +534,12 @@ class Codec:
         self._frame_ns = 0
         self._frame_s = -1.0
         self._next_log = 0.0
+        self._next_summary = _LOG_EVERY_S
+        self._dirty = True
+        self._cache: dict[str, float] = {}
+        self._valid_from = math.inf
+        self._valid_until = -math.inf
+        self._last_seen: tuple[int, ...] = (0,) * 9
         outputs = set(output_names)
         self.output_names: tuple[str, ...] = tuple(output_names)
 
@@ -801,6 +807,7 @@ class Codec:
                 slot.value = v
                 slot.has_value = True
             rx.fresh_s = now_s
+            self._dirty = True
             c.accepted += 1
         except Exception:  # the receive path must never stop the loop
             c.decode_errors += 1
@@ -809,6 +816,19 @@ class Codec:
                 self._next_log = now_s + _LOG_EVERY_S
                 LOG.warning("undecodable frame %r (%d so far)", msg, c.decode_errors, exc_info=True)
 
+    def _log_counters(self, now_s: float) -> None:
+        """At most every ``_LOG_EVERY_S``: a warning when frames were refused or values clamped since the last."""
+        self._next_summary = now_s + _LOG_EVERY_S
+        c = self.counters
+        seen = (c.unknown_id, c.wrong_length, c.remote, c.error_frames, c.fd_on_classic, c.decode_errors,
+                c.stale_alive, c.clamped, c.non_finite_outputs)
+        if seen != self._last_seen:
+            if any(a != b for a, b in zip(seen[1:], self._last_seen[1:])):
+                LOG.warning("receive path: %s", self.log_summary())
+            else:  # only unrelated ids: normal on a shared bus
+                LOG.debug("receive path: %s", self.log_summary())
+            self._last_seen = seen
+
     def _clamped(self, slot: _InputSlot) -> None:
         c = self.counters
         c.clamped += 1
@@ -816,12 +836,30 @@ class Codec:
         self._diag_flags |= DIAG_INPUT_CLAMPED
 
     def inputs(self, now_s: float) -> dict[str, float]:
-        """The newest value of every mapped input at ``now_s``, timeouts applied."""
+        """The newest value of every mapped input at ``now_s``, timeouts applied.
+
+        Recomputed only when a frame was accepted since the last call or a
+        timeout may have expired; otherwise a copy of the last result.
+        """
         if self._t0 is None:
             self._t0 = now_s
+        if self._dirty or not (self._valid_from <= now_s <= self._valid_until):
+            self._recompute(now_s)
+        out = dict(self._cache)
+        if now_s >= self._next_summary:
+            self._log_counters(now_s)
+        lin = self._lin_rx
+        if lin is not None:
+            since = lin.fresh_s if lin.fresh_s is not None else self._t0
+            age = now_s - since
+            out[LIN_AGE_INPUT] = age if age > 0.0 else 0.0
+        return out
+
+    def _recompute(self, now_s: float) -> None:
         out: dict[str, float] = {}
         flags = 0
         changed = False
+        until = math.inf
         for slot in self._slots:
             fresh = slot.rx.fresh_s  # type: ignore[union-attr]
             if fresh is None or now_s - fresh > slot.timeout_s:
@@ -835,18 +873,18 @@ class Codec:
                     slot.timed_out = False
                     changed = True
                 out[slot.name] = slot.value
+                expiry = fresh + slot.timeout_s
+                until = min(until, expiry)
         if changed:
             self.timed_out = frozenset(s.name for s in self._slots if s.timed_out)
             if self.timed_out and now_s >= self._next_log:
                 self._next_log = now_s + _LOG_EVERY_S
                 LOG.info("inputs timed out: %s", ", ".join(sorted(self.timed_out)))
         self.timeout_flags = flags
-        lin = self._lin_rx
-        if lin is not None:
-            since = lin.fresh_s if lin.fresh_s is not None else self._t0
-            age = now_s - since
-            out[LIN_AGE_INPUT] = age if age > 0.0 else 0.0
-        return out
+        self._cache = out
+        self._dirty = False
+        self._valid_from = now_s
+        self._valid_until = until
 
     # -- send --------------------------------------------------------------
 

@@ -16,9 +16,11 @@ import sys
 import threading
 from pathlib import Path
 from types import FrameType
+from typing import Any
 
 from auxhil.cli.run import add_bus_arguments, overrides_of
-from auxhil.config import load_config
+from auxhil.config import Config, load_config
+from auxhil.runtime.clock import Clock
 
 LOG = logging.getLogger(__name__)
 
@@ -36,15 +38,7 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    import can
-
-    from auxhil.bus.codec import Codec
-    from auxhil.ecu import EcuEmulator
-    from auxhil.plant.plant import build_plant
-    from auxhil.runtime.busio import BusSet
-    from auxhil.runtime.busparams import BusParams
     from auxhil.runtime.clock import MonotonicClock
-    from auxhil.runtime.loop import FrameLoop
     from auxhil.scenario import load_scenario
 
     overrides = overrides_of(args)
@@ -53,6 +47,25 @@ def _run(args: argparse.Namespace) -> int:
         config = load_config(args.config, overrides)
     else:
         config = scenario.config.with_overrides(overrides) if overrides else scenario.config
+    sent, dropped, line, reason = play(scenario, config, MonotonicClock(spin_s=config.runtime.spin_s), args.loop)
+    sys.stderr.write(f"ecu stopped ({reason}): sent {sent} frames, dropped {dropped}, {line}\n")
+    return 0
+
+
+def play(scenario: Any, config: Config, clock: Clock, loop_forever: bool = False) -> tuple[int, int, str, str | None]:
+    """Play ``scenario`` onto the configured bus on ``clock``; returns (sent, dropped, stats line, stop reason).
+
+    Stops at the scenario's end (or, with ``loop_forever``, on SIGTERM/SIGINT only).
+    """
+    import can
+
+    from auxhil.bus.codec import Codec
+    from auxhil.ecu import EcuEmulator
+    from auxhil.plant.plant import build_plant
+    from auxhil.runtime.busio import BusSet
+    from auxhil.runtime.busparams import BusParams
+    from auxhil.runtime.loop import FrameLoop
+
     output_names = build_plant(config, "hil").output_names
     codec = Codec.from_config(config, output_names)
     ecu = EcuEmulator(scenario, codec)
@@ -60,7 +73,6 @@ def _run(args: argparse.Namespace) -> int:
     ticks = max(1, round(float(ecu.duration_s) / frame_s))
     buses = BusSet(config.section("bus", BusParams), tuple(codec.roles), lambda _role: [])
     buses.open()
-    clock = MonotonicClock(spin_s=config.runtime.spin_s)
     sent = [0]
 
     def discard(_msg: can.Message, _now: float, _role: str) -> None:
@@ -69,7 +81,7 @@ def _run(args: argparse.Namespace) -> int:
     loop: FrameLoop
 
     def step(tick: int) -> None:
-        if tick >= ticks and not args.loop:
+        if tick >= ticks and not loop_forever:
             loop.request_stop()
             return
         now = clock.now()
@@ -103,10 +115,4 @@ def _run(args: argparse.Namespace) -> int:
         for s, h in old.items():
             signal.signal(s, h)
         buses.close()
-    port = buses.ports[0]
-    sys.stderr.write(
-        f"ecu stopped ({loop.stop_reason}): sent {sent[0]} frames, dropped {sum(p.dropped for p in buses.ports)}, "
-        f"{stats.line()}\n"
-    )
-    LOG.info("ecu: %s rx %d", port.name, port.received)
-    return 0
+    return sent[0], sum(p.dropped for p in buses.ports), stats.line(), loop.stop_reason

@@ -2,7 +2,9 @@
 
 One :class:`BusPort` per physical interface.  The codec's roles (``main``
 and, when the LIN frames travel separately, ``lin``) map onto ports; when
-``bus.lin_interface`` is null both roles share the main port.
+``bus.lin_interface`` is null both roles share the main port, and a frame
+read there is handed to the codec as ``lin`` when its id is one of the LIN
+role's subscribed ids, else as ``main``.
 
 Receive filters
     The port opens its bus with the codec's receive filters
@@ -95,6 +97,9 @@ class BusPort:
         self.losses = 0
         self.reopen_attempts = 0
         self.reopens = 0
+        #: when several roles share this port: (id << 1 | extended) -> role of the frames that are not
+        #: the port's own role (e.g. the LIN-over-CAN ids on the main bus); None = one role
+        self.role_of: dict[int, str] | None = None
         self._consecutive_failures = 0
         self._backoff = params.reopen_backoff_s
         self._next_attempt = 0.0
@@ -197,13 +202,17 @@ class BusPort:
         recv = bus.recv
         n = 0
         cap = self._cap
+        role_of = self.role_of
         try:
             while n < cap:
                 msg = recv(0.0)
                 if msg is None:
                     break
                 n += 1
-                feed(msg, now, role)
+                if role_of is None:
+                    feed(msg, now, role)
+                else:
+                    feed(msg, now, role_of.get((msg.arbitration_id << 1) | msg.is_extended_id, role))
                 if record is not None:
                     record(msg)
         except BUS_EXCEPTIONS as err:
@@ -273,8 +282,14 @@ class BusSet:
                 self.ports.append(lin)
                 self.by_role[role] = lin
             else:
-                main_filters.extend(filters_of(role))
+                role_filters = list(filters_of(role))
+                main_filters.extend(role_filters)
                 self.by_role[role] = main
+                if role != "main":  # frames of this role arrive on the main port: tell them apart by id
+                    if main.role_of is None:
+                        main.role_of = {}
+                    for f in role_filters:
+                        main.role_of[(int(f["can_id"]) << 1) | bool(f.get("extended", False))] = role
         if "main" not in self.by_role:
             self.by_role["main"] = main
         main.filters = main_filters or None

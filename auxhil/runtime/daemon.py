@@ -254,14 +254,17 @@ class Daemon:
         self._beat_every = max(1, round(beat_s / self.frame_s))
         self._status_every = max(1, round(rt.status_interval_s / self.frame_s)) if rt.status_interval_s > 0 else 0
         self._last_beat_overruns = 0
+        self._next_beat = self._beat_every
+        self._next_status = self._status_every
         #: SIM_Status fields are refreshed every this many frames (0.1 s, the DBC's SIM_Status cycle)
         self._status_refresh_every = max(1, round(0.1 / self.frame_s))
+        self._next_refresh = self._status_refresh_every
         self.healthy = True
         self.outputs: dict[str, float] = {}
         self._faults_seen: dict[str, int] = {}
         from auxhil.bus.codec import SimStatus
 
-        #: what SIM_Status reports; refreshed once per status interval (and its worst compute time)
+        #: what SIM_Status reports; refreshed every 0.1 s (worst compute time: of that 0.1 s)
         self.status = SimStatus()
         self._ready_sent = False
         self._reload_requested = False
@@ -276,6 +279,7 @@ class Daemon:
         self._closed = False
         # hot-path bindings
         self._feed = self.codec.feed
+        self._record: Any = None
         self._single_port = self.buses.ports[0] if len(self.buses.ports) == 1 else None
 
     # -- status ------------------------------------------------------------
@@ -320,8 +324,7 @@ class Daemon:
 
     def _frame(self, tick: int) -> None:
         now = self.clock.now()
-        rec = self.recorder
-        record = rec.record if rec is not None else None
+        record = self._record
         feed = self._feed
         for port, role in self.buses.readers:
             port.drain(feed, now, role, record)
@@ -369,14 +372,18 @@ class Daemon:
             self._start_reload()
         if self._reload_result is not None:
             self._finish_reload()
-        frames = tick + 1
-        if frames % self._status_refresh_every == 0:
+        frames = tick + 1  # on the wall-clock grid: skipped frames count, so these never drift or stall
+        if frames >= self._next_refresh:
+            self._next_refresh = frames - frames % self._status_refresh_every + self._status_refresh_every
             self._update_status()
-        if frames % self._beat_every == 0:
+        if frames >= self._next_beat:
+            self._next_beat = frames - frames % self._beat_every + self._beat_every
             self._beat()
-        if self._status_every and frames % self._status_every == 0 and self.status_stream is not None:
-            self.status_stream.write(self.status_line() + "\n")
-            self.status_stream.flush()
+        if self._status_every and frames >= self._next_status:
+            self._next_status = frames - frames % self._status_every + self._status_every
+            if self.status_stream is not None:
+                self.status_stream.write(self.status_line() + "\n")
+                self.status_stream.flush()
         if not self._ready_sent:
             self._ready_sent = True
             self.notifier.ready(f"serving {self.buses.params.interface} {self.buses.params.channel}")
@@ -466,6 +473,7 @@ class Daemon:
                 from auxhil.bus.recorder import Recorder
 
                 self.recorder = Recorder(self.record_path, max_bytes=self.record_max_bytes)
+                self._record = self.recorder.record
         except BaseException:
             self.close()
             raise
@@ -475,6 +483,10 @@ class Daemon:
         if self._closed:
             return
         self._closed = True
+        if self._reload_thread is not None:  # stopped in the middle of a reload
+            self._reload_thread.join(timeout=10)
+            self._reload_thread = None
+            sys.setswitchinterval(self._switch)
         if self._gc_managed:
             gc.enable()
             gc.unfreeze()
@@ -482,6 +494,7 @@ class Daemon:
         if self.ecu_buses is not None:
             self.ecu_buses.close()
         self.buses.close()
+        self._record = None
         if self.recorder is not None:
             try:
                 self.recorder.close()

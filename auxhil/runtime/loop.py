@@ -310,6 +310,6 @@ class FrameLoop:
             self.tick = next_tick
             if housekeeping is not None:
                 housekeeping(tick, t1)
-            if stats_every and stats.frames % stats_every == 0:
+            if stats_every and stats.frames % stats_every == 0 and LOG.isEnabledFor(logging.INFO):
                 LOG.info("%s: %s", self.name, stats.snapshot().line())
             tick = self.tick

@@ -107,9 +107,12 @@ def test_physical_range_is_tighter_than_the_dbc_range(config, plant_outputs) -> 
     ("kind", "make"),
     [
         ("error_frames", lambda f: can.Message(is_error_frame=True, arbitration_id=f.arbitration_id)),
-        ("remote", lambda f: can.Message(is_remote_frame=True, arbitration_id=f.arbitration_id, dlc=8, is_extended_id=False)),
-        ("wrong_length", lambda f: can.Message(arbitration_id=f.arbitration_id, data=bytes(f.data[:5]), is_extended_id=False)),
-        ("fd_on_classic", lambda f: can.Message(arbitration_id=f.arbitration_id, data=f.data, is_fd=True, is_extended_id=False)),
+        ("remote", lambda f: can.Message(is_remote_frame=True, arbitration_id=f.arbitration_id, dlc=8,
+                                         is_extended_id=False)),
+        ("wrong_length", lambda f: can.Message(arbitration_id=f.arbitration_id, data=bytes(f.data[:5]),
+                                               is_extended_id=False)),
+        ("fd_on_classic", lambda f: can.Message(arbitration_id=f.arbitration_id, data=f.data, is_fd=True,
+                                                is_extended_id=False)),
         ("unknown_id", lambda f: can.Message(arbitration_id=0x7AB, data=f.data, is_extended_id=False)),
         ("unknown_id", lambda f: can.Message(arbitration_id=f.arbitration_id, data=f.data, is_extended_id=True)),
     ],
@@ -125,3 +128,15 @@ def test_each_malformed_kind_is_counted_and_ignored(codec: Codec, kind: str, mak
 def test_lin_frame_on_the_wrong_role_is_an_unknown_id(codec: Codec) -> None:
     codec.feed(frame(codec, "LIN_AltControl", AltTargetVoltage=15.0, AltControl_Alive=1), 0.0, role="main")
     assert codec.counters.unknown_id == 1
+
+
+def test_refused_frames_are_logged_at_most_every_ten_seconds(codec: Codec, caplog: pytest.LogCaptureFixture) -> None:
+    bad = can.Message(arbitration_id=0x100, is_extended_id=False, data=b"\x00")
+    with caplog.at_level("WARNING", logger="auxhil.bus.codec"):
+        for k in range(2000):  # 20 s of one bad frame every 10 ms
+            codec.feed(bad, k * 0.01)
+            codec.inputs(k * 0.01)
+    warnings = [r for r in caplog.records if "receive path" in r.getMessage()]
+    assert 1 <= len(warnings) <= 2
+    assert "wrong length" in warnings[0].getMessage()
+    assert codec.counters.wrong_length == 2000

@@ -17,7 +17,9 @@ def _outputs(codec: Codec, value: float = 1.0) -> dict[str, float]:
     return {name: value for name in codec.output_names}
 
 
-def _first_frames(codec: Codec, outs: dict[str, float], status: SimStatus | None = None) -> dict[int, tuple[str, object]]:
+def _first_frames(
+    codec: Codec, outs: dict[str, float], status: SimStatus | None = None
+) -> dict[int, tuple[str, object]]:
     """The first frame of every sent message (their grids start staggered by one frame each)."""
     first: dict[int, tuple[str, object]] = {}
     for tick in range(len(codec.sent_messages)):
@@ -92,7 +94,7 @@ def test_encoded_outputs_decode_to_the_plant_values_within_quantisation(codec: C
     frames = {k: m for k, (_r, m) in _first_frames(codec, outs).items()}
     torques = codec.message("SIM_Torques").decode(frames[codec.message("SIM_Torques").frame_id].data)
     assert torques["PumpTorque"] == pytest.approx(12.345, abs=0.01)  # 0.02 Nm per bit
-    assert torques["CrankLoadTorque"] == pytest.approx(-45.67, abs=0.01)
+    assert torques["CrankLoadTorque"] == pytest.approx(-45.67, abs=0.025)  # 0.05 Nm per bit
     elec = codec.message("SIM_Electrical").decode(frames[codec.message("SIM_Electrical").frame_id].data)
     assert elec["BatteryVoltage"] == pytest.approx(13.987, abs=0.0005)
     pump = codec.message("SIM_Pump").decode(frames[codec.message("SIM_Pump").frame_id].data)

@@ -72,3 +72,20 @@ def test_unwritable_path_is_a_clear_error(tmp_path: Path) -> None:
 def test_unknown_format_is_a_clear_error(tmp_path: Path) -> None:
     with pytest.raises(LogError, match="expected a writable log file"):
         Recorder(tmp_path / "rec.xyz")
+
+
+def test_flushed_blf_is_readable_while_recording_goes_on(tmp_path: Path) -> None:
+    """After a flush the frames so far are in complete containers: a crash loses at most a second."""
+    from auxhil.logread import LogSource
+
+    path = tmp_path / "live.blf"
+    rec = Recorder(path)
+    try:
+        rec.flush_if_due(0.0)
+        for msg in _frames(50):
+            rec.record(msg)
+        rec.flush_if_due(1.0)
+        assert len(list(LogSource(path))) == 50
+    finally:
+        rec.close()
+    assert len(list(can.LogReader(str(path)))) == 50

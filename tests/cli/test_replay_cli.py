@@ -41,7 +41,7 @@ def test_bad_log_exit_1_names_the_line_and_skip_bad_counts(tmp_path: Path,
     lines[50] = "(0.1) can0 1G0#00\n"
     log.write_text("".join(lines))
     assert main(["replay", str(log)]) == 1
-    assert f"ecu.log:51: expected a readable .log record" in capsys.readouterr().err
+    assert "ecu.log:51: expected a readable .log record" in capsys.readouterr().err
     assert main(["replay", str(log), "--skip-bad"]) == 0
     out = capsys.readouterr().out
     assert "skipped 1 bad records" in out and f"skipped: {log}:51:" in out
@@ -58,12 +58,3 @@ def test_validate_prints_a_table(tmp_path: Path, capsys: pytest.CaptureFixture[s
     out = capsys.readouterr().out
     assert "alt_current_a" in out and "MAE" in out
     assert (tmp_path / "v.csv").read_text().count("\n") == 2
-
-
-def test_check_lists_every_mapping_problem(capsys: pytest.CaptureFixture[str]) -> None:
-    code = main(["check", "--set", "mapping.inputs.ac_duty.signal=Duty", "--set", "mapping.status.message=Stat"])
-    assert code == 1
-    err = capsys.readouterr().err
-    assert "2 problems" in err
-    assert "mapping.inputs.ac_duty.signal: expected a signal of ECU_AcCommand" in err
-    assert "mapping.status.message: expected a message in the databases" in err

@@ -147,6 +147,14 @@ def test_lin_role_gets_its_own_port_when_configured() -> None:
     shared = BusSet(params(), ("main", "lin"), filters.__getitem__, opener)
     assert len(shared.ports) == 1 and shared.by_role["lin"] is shared.by_role["main"]
     assert shared.ports[0].filters == filters["main"] + filters["lin"]
+    assert shared.ports[0].role_of == {0x29 << 1: "lin"}  # LIN ids read on the main bus go to the lin role
+    shared.open()
+    opener.current.inject(can.Message(arbitration_id=0x29, is_extended_id=False))
+    opener.current.inject(can.Message(arbitration_id=0x100, is_extended_id=False))
+    got, feed = collect()
+    shared.ports[0].drain(feed, 0.0, "main", None)
+    assert [(g[0], g[2]) for g in got] == [(0x29, "lin"), (0x100, "main")]
+    shared.close()
     lin = params(lin_interface="socketcan", lin_channel="sllin0")
     split = BusSet(lin, ("main", "lin"), filters.__getitem__, opener)
     assert [p.name for p in split.ports] == ["main", "lin"]

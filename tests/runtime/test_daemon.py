@@ -150,3 +150,19 @@ def test_received_frames_go_through_the_codec_and_unknown_ids_are_counted(busdou
         assert daemon.codec.counters.unknown_id == 700
     finally:
         daemon.close()
+
+
+@pytest.mark.parametrize(
+    "lin_overrides",
+    [{}, {"bus.lin_interface": "virtual", "bus.lin_channel": "x"}],
+    ids=["lin-on-main-bus", "lin-on-own-interface"],
+)
+def test_lin_master_frame_reaches_the_regulator_and_the_lin_status_comes_back(lin_overrides: dict[str, str]) -> None:
+    with SimHarness(overrides=lin_overrides or None) as sim:
+        assert len(sim.daemon.buses.ports) == (2 if lin_overrides else 1)
+        sim.ecu.set(alternator_setpoint_v=13.2, engine_speed_rpm=2000)
+        sim.run_for(0.3)
+        assert sim.codec.inputs(sim.clock.now())["alternator_setpoint_v"] == pytest.approx(13.2, abs=0.05)
+        assert "alternator_setpoint_v" not in sim.codec.timed_out
+        assert sim.codec.counters.unknown_id == 0
+        assert sim.ecu.received.get("LIN_AltStatus", 0) > 0
