@@ -9,6 +9,11 @@ overruns, the resident memory of the running daemon and, where the
 alternator module offers it, the cost of its high-resolution (mil) model at
 the 0.16 ms substep per 1.6 ms frame.
 
+``frame_compute_us`` is measured in the real-time loop (sleeping until each
+deadline).  ``frame_compute_hot_us`` runs the same frame back to back
+without sleeping: the difference is the wake-up penalty of the platform
+(cold caches, idle vCPU), which ``runtime.spin_s`` trades against CPU time.
+
 ``--json`` prints one JSON object; without it, a few lines for humans.
 """
 
@@ -55,6 +60,47 @@ def _alternator_mil_cost(frame_s: float) -> dict[str, Any] | None:
     if hil is not None:
         out["hil_step_us"] = round(float(hil(frame_s=frame_s)), 1)
     return out
+
+
+class _HotClock:
+    """Monotonic time without sleeping: frames run back to back on a hot CPU."""
+
+    def __init__(self) -> None:
+        self.now = time.monotonic
+
+    def sleep_until(self, deadline: float) -> None:
+        return None
+
+
+def _hot_compute(config: Any, scenario: Any, frames: int) -> dict[str, float]:
+    """The same frame run back to back (no sleep between frames): compute without the wake-up penalty."""
+    import gc
+
+    from auxhil.runtime.clock import Clock
+    from auxhil.runtime.daemon import Daemon
+    from auxhil.runtime.notify import Notifier
+
+    clock: Clock = _HotClock()  # type: ignore[assignment]
+    daemon = Daemon(config, ecu=scenario, clock=clock, notifier=Notifier({}))
+    frozen = gc.isenabled()
+    try:
+        daemon.start()
+        gc.collect()
+        gc.freeze()
+        gc.disable()
+        daemon.step_frames(frames)
+    finally:
+        if frozen:
+            gc.enable()
+        gc.unfreeze()
+        daemon.close()
+    st = daemon.loop.stats
+    return {
+        "median": st.percentile_us(0.5),
+        "p99": st.percentile_us(0.99),
+        "max": round(st.compute_max_s * 1e6, 1),
+        "frames": st.frames,
+    }
 
 
 def measure(seconds: float, overrides: dict[str, Any] | None = None, mil: bool = True) -> dict[str, Any]:
@@ -104,6 +150,7 @@ def measure(seconds: float, overrides: dict[str, Any] | None = None, mil: bool =
         "rss_before_daemon_mb": round(rss_before / 2**20, 1),
         "histogram_resolution_us": 1.0,
     }
+    out["frame_compute_hot_us"] = _hot_compute(config, scenario, frames=max(625, min(s.frames, 12_500)))
     cost = _alternator_mil_cost(config.runtime.frame_s) if mil else None
     if cost is not None:
         out["alternator_mil_0_16ms"] = cost
@@ -127,6 +174,8 @@ def _run(args: argparse.Namespace) -> int:
         f"(budget {figures['frame_budget_us']:.0f} us, p99 = {100 * figures['p99_share_of_budget']:.1f} %)",
         f"lateness: mean {figures['lateness_us']['mean']:.0f} us, max {figures['lateness_us']['max']:.0f} us; "
         f"overruns {figures['overruns']}, skipped {figures['skipped']}",
+        f"frame compute back to back (hot CPU): median {figures['frame_compute_hot_us']['median']:.0f} us, "
+        f"p99 {figures['frame_compute_hot_us']['p99']:.0f} us",
         f"resident memory of the running daemon: {figures['rss_mb']} MB",
     ]
     if "alternator_mil_0_16ms" in figures:

@@ -74,6 +74,7 @@ def play(scenario: Any, config: Config, clock: Clock, loop_forever: bool = False
     buses = BusSet(config.section("bus", BusParams), tuple(codec.roles), lambda _role: [])
     buses.open()
     sent = [0]
+    last = [0]
 
     def discard(_msg: can.Message, _now: float, _role: str) -> None:
         return None
@@ -88,9 +89,11 @@ def play(scenario: Any, config: Config, clock: Clock, loop_forever: bool = False
         for port, role in buses.readers:
             port.drain(discard, now, role, None)
         by_role = buses.by_role
-        if tick and tick % ticks == 0:
-            ecu.reset()  # --loop: the scenario and its send schedules start again
-        for role, msg in ecu.frames_due(tick % ticks, frame_s):
+        ecu_tick = tick % ticks
+        if ecu_tick < last[0]:
+            ecu.reset()  # --loop: the scenario and its send schedules start again (wrap tick maybe skipped)
+        last[0] = ecu_tick
+        for role, msg in ecu.frames_due(ecu_tick, frame_s):
             if by_role[role].send(msg, now):
                 sent[0] += 1
 

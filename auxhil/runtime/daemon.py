@@ -8,9 +8,11 @@ Per frame (the measured *compute*, see :mod:`auxhil.runtime.loop`):
 4. ``codec.frames_due(tick, frame_s, outputs, status)`` on the cycle-time grid,
    each frame sent on its role's bus and recorded.
 
-Between frames (housekeeping, in the frame's slack): the built-in ECU
-emulator sends its due command frames (they are read in the next frame, as
-from a real ECU), lost buses are reopened, the recorder is flushed (at least
+Right after each wake-up, before the measured compute, the built-in ECU
+emulator sends its command frames due at that tick (so they are fresh even
+after a stall, as from a real ECU that kept sending).  Between frames
+(housekeeping, in the frame's slack): the emulator reads what the simulator
+sent, lost buses are reopened, the recorder is flushed (at least
 once a second), a prepared parameter reload is swapped in, and once per
 status interval the ``SIM_Status`` fields are refreshed, the one-line status
 is written, systemd's watchdog is fed while the loop is healthy and the young
@@ -221,6 +223,7 @@ class Daemon:
         self.ecu: Any = None
         self.ecu_buses: BusSet | None = None
         self._ecu_ticks = 0
+        self._ecu_last = 0
         self._ecu_feed: Any = _discard
         self.ecu_loop = ecu_loop
         if ecu is not None:
@@ -245,6 +248,7 @@ class Daemon:
             self._frame,
             policy=rt.overrun_policy,
             housekeeping=self._housekeeping,
+            prepare=self._ecu_send if self.ecu is not None else None,
             stats_interval_s=rt.stats_interval_s,
             name="auxhil",
         )
@@ -337,31 +341,16 @@ class Daemon:
             by_role = self.buses.by_role
             for role, msg in due:
                 msg.is_rx = False
-                (single if single is not None else by_role[role]).send(msg, now)
-                if record is not None:
+                sent = (single if single is not None else by_role[role]).send(msg, now)
+                if sent and record is not None:  # a dropped frame never was on the bus
                     record(msg)
 
     def _housekeeping(self, tick: int, now: float) -> None:
-        ecu = self.ecu
-        if ecu is not None and self.ecu_buses is not None:
-            eb = self.ecu_buses
-            n = self._ecu_ticks
-            nxt = tick + 1
-            if n == 0:
-                ecu_tick: int | None = nxt
-            elif self.ecu_loop:
-                ecu_tick = nxt % n
-                if ecu_tick == 0 and hasattr(ecu, "reset"):
-                    ecu.reset()  # the scenario starts again: its send schedules too
-            else:
-                ecu_tick = nxt if nxt < n else None
+        eb = self.ecu_buses
+        if eb is not None:
             feed = self._ecu_feed
             for port, role in eb.readers:
                 port.drain(feed, now, role, None)  # the emulator reads (or drops) what the simulator sent
-            if ecu_tick is not None:
-                by_role = eb.by_role
-                for role, msg in ecu.frames_due(ecu_tick, self.frame_s):
-                    by_role[role].send(msg, now)
             if not eb.up:
                 eb.poll(now)
         if not self.buses.up:
@@ -389,6 +378,33 @@ class Daemon:
             self.notifier.ready(f"serving {self.buses.params.interface} {self.buses.params.channel}")
         if self._end_tick is not None and frames >= self._end_tick:
             self.loop.request_stop()
+
+    def _ecu_send(self, tick: int) -> None:
+        """Right after the wake-up, before the frame: the built-in ECU's command frames for ``tick``.
+
+        Sent here rather than after the previous frame so that the frame reads them fresh even
+        after the process was stalled (a real ECU keeps sending while the simulator is stalled).
+        """
+        ecu = self.ecu
+        eb = self.ecu_buses
+        if ecu is None or eb is None:
+            return
+        n = self._ecu_ticks
+        if n == 0:
+            ecu_tick: int | None = tick
+        elif self.ecu_loop:
+            ecu_tick = tick % n
+            if ecu_tick < self._ecu_last and hasattr(ecu, "reset"):
+                ecu.reset()  # the scenario starts again (even if the wrap tick was skipped): its schedules too
+            self._ecu_last = ecu_tick
+        else:
+            ecu_tick = tick if tick < n else None
+        if ecu_tick is None:
+            return
+        now = self.clock.now()
+        by_role = eb.by_role
+        for role, msg in ecu.frames_due(ecu_tick, self.frame_s):
+            by_role[role].send(msg, now)
 
     def _beat(self) -> None:
         stats = self.loop.stats

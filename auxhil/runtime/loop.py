@@ -150,7 +150,7 @@ class FrameStats:
             return 0.0
         rank = max(1, math.ceil(q * n))
         b = bisect.bisect_left(list(itertools.accumulate(self._hist)), rank)
-        return min((b + 1) * HIST_BIN_S * 1e6, self.compute_max_s * 1e6)
+        return min((b + 1) * (HIST_BIN_S * 1e6), self.compute_max_s * 1e6)
 
     def recent_us(self) -> tuple[float, float, float]:
         """Median, p99 and max of the latest (at most RING_SIZE) compute times, us."""
@@ -188,7 +188,9 @@ class FrameLoop:
     """Run ``step(tick)`` on the absolute grid ``start + tick * frame_s``.
 
     ``step`` does the frame's work; ``housekeeping(tick, now)`` (optional)
-    runs after each frame outside the measured compute time.  Stop with
+    runs after each frame outside the measured compute time; ``prepare(tick)``
+    (optional) runs right after the wake-up, before the measured compute
+    (its time counts as start lateness), e.g. an in-process ECU's sends.  Stop with
     :meth:`request_stop` (safe from a signal handler), a ``max_frames``
     limit, or the ``stop`` overrun policy.
     """
@@ -201,6 +203,7 @@ class FrameLoop:
         *,
         policy: OverrunPolicy = "skip",
         housekeeping: Callable[[int, float], None] | None = None,
+        prepare: Callable[[int], None] | None = None,
         stats_interval_s: float = 10.0,
         name: str = "loop",
     ) -> None:
@@ -213,6 +216,7 @@ class FrameLoop:
         self.step = step
         self.policy: OverrunPolicy = policy
         self.housekeeping = housekeeping
+        self.prepare = prepare
         self.stats = FrameStats(frame_s)
         self.stats_every = max(1, round(stats_interval_s / frame_s)) if stats_interval_s > 0 else 0
         self.name = name
@@ -264,6 +268,7 @@ class FrameLoop:
         stats = self.stats
         step = self.step
         housekeeping = self.housekeeping
+        prepare = self.prepare
         stop_on_overrun = self.policy == "stop"
         stats_every = self.stats_every
         now = clock.now
@@ -282,6 +287,8 @@ class FrameLoop:
                 break
             deadline = t_start + tick * frame_s
             clock.sleep_until(deadline)
+            if prepare is not None:
+                prepare(tick)
             t0 = now()
             step(tick)
             t1 = now()

@@ -18,6 +18,8 @@ def test_bench_json_has_the_promised_figures(capsys: pytest.CaptureFixture[str])
     assert 0 < c["median"] <= c["p99"] <= c["max"] + 1.0  # 1 us histogram bins
     assert figures["frames"] > 0
     assert figures["rss_mb"] > 0
+    hot = figures["frame_compute_hot_us"]
+    assert 0 < hot["median"] <= hot["p99"] <= hot["max"] + 1.0 and hot["frames"] >= 625
     assert figures["devices"] == [spec.name for spec in registry()]
     assert figures["bus"]["main"]["received"] > 0 and figures["bus"]["main"]["sent"] > 0
 

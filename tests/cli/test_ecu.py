@@ -41,7 +41,8 @@ def test_every_command_message_goes_out_on_its_cycle_for_the_duration(scenario: 
     for rx in codec.command_messages:
         cycle_s = rx.message.cycle_time / 1000.0
         expected = math.floor((frames - 1) * config.runtime.frame_s / cycle_s + 1e-9) + 1
-        assert got[rx.message.frame_id] == expected, rx.message.name
+        # +-1: the grid may start a few frames late (a phase that spreads one sender's messages)
+        assert abs(got[rx.message.frame_id] - expected) <= 1, rx.message.name
     assert sent == sum(got.values()) and dropped == 0
     assert reason == "requested"
 

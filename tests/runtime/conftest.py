@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -12,24 +10,13 @@ import yaml
 
 from auxhil.config import DEFAULT_CONFIG
 
-_HERE = Path(__file__).resolve().parent
-
-
-def _load_double() -> Any:
-    if "busdouble" in sys.modules:
-        return sys.modules["busdouble"]
-    spec = importlib.util.spec_from_file_location("busdouble", _HERE / "busdouble.py")
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules["busdouble"] = mod
-    spec.loader.exec_module(mod)
-    return mod
-
 
 @pytest.fixture
 def busdouble() -> Any:
     """The module with FailingBus and Opener."""
-    return _load_double()
+    from . import busdouble as module
+
+    return module
 
 
 def write_config(path: Path, changes: dict[str, Any] | None = None) -> Path:
@@ -45,8 +32,3 @@ def write_config(path: Path, changes: dict[str, Any] | None = None) -> Path:
         node[last] = value
     path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
     return path
-
-
-@pytest.fixture
-def config_file(tmp_path: Path) -> Path:
-    return write_config(tmp_path / "params.yaml")

@@ -2,10 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
 import can
 import pytest
 
@@ -13,11 +9,7 @@ from auxhil.errors import BusError
 from auxhil.runtime.busio import BusPort, BusSet
 from auxhil.runtime.busparams import BusParams
 
-_spec = importlib.util.spec_from_file_location("busdouble", Path(__file__).with_name("busdouble.py"))
-assert _spec is not None and _spec.loader is not None
-busdouble = importlib.util.module_from_spec(_spec)
-sys.modules["busdouble"] = busdouble
-_spec.loader.exec_module(busdouble)
+from . import busdouble
 
 
 def params(**kw: object) -> BusParams:

@@ -166,3 +166,35 @@ def test_lin_master_frame_reaches_the_regulator_and_the_lin_status_comes_back(li
         assert "alternator_setpoint_v" not in sim.codec.timed_out
         assert sim.codec.counters.unknown_id == 0
         assert sim.ecu.received.get("LIN_AltStatus", 0) > 0
+
+
+def test_builtin_ecu_loops_its_scenario_even_when_the_wrap_frame_is_skipped(tmp_path: Any) -> None:
+    from auxhil.scenario import load_scenario
+
+    path = tmp_path / "loop.yaml"
+    path.write_text(
+        f"duration_s: 0.1\nfidelity: hil\nconfig: {load_config().source}\ninputs:\n  engine_speed_rpm: 1700\n",
+        encoding="utf-8",
+    )
+    clock = FakeClock()
+    config = load_config(None, {"bus.channel": "ecu-loop"})
+    daemon = Daemon(config, clock=clock, ecu=load_scenario(path), notifier=Notifier({}))
+    plant_step = daemon.plant.step
+
+    timed_out_frames = []
+
+    def step(inputs: dict[str, float]) -> dict[str, float]:
+        if daemon.plant.tick > 5 and "engine_speed_rpm" in daemon.codec.timed_out:
+            timed_out_frames.append(daemon.loop.tick)
+        if daemon.plant.tick == 60:  # frame 60 overruns: frames 61..63 (the wrap at 62) are skipped
+            clock.advance(3.2 * FRAME)
+        return plant_step(inputs)
+
+    daemon.plant.step = step  # type: ignore[method-assign]
+    try:
+        daemon.step_frames(400)  # about 6 loops of 0.1 s
+        assert daemon.loop.stats.skipped == 3
+        assert timed_out_frames == []  # the emulator never fell silent, not even after the skipped wrap
+        assert daemon.outputs["engine_speed_rpm"] == pytest.approx(1700, abs=1)
+    finally:
+        daemon.close()

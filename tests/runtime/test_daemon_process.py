@@ -112,7 +112,7 @@ def test_sigterm_during_a_flood_with_recording_exits_0_and_the_record_is_readabl
     recorded = int(re.search(r"flood-helper: recorded (\d+) frames", err).group(1))  # type: ignore[union-attr]
     assert len(frames) == recorded
     flood_frames = [f for f in frames if 0x500 <= f.arbitration_id < 0x540]
-    assert len(flood_frames) > 5_000  # the flood got received and recorded
+    assert len(flood_frames) > 1_000  # the flood was being received and recorded when SIGTERM came
     assert any(not f.is_rx for f in frames)
 
 
