@@ -13,6 +13,8 @@ from __future__ import annotations
 import copy
 import logging
 import math
+import site
+import sys
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -31,8 +33,22 @@ LOG = logging.getLogger(__name__)
 
 T = TypeVar("T")
 
+def _data_root() -> Path:
+    """Where ``config/`` and ``dbc/`` are: the source checkout, else ``<prefix>/share/auxhil``."""
+    source = Path(__file__).resolve().parent.parent
+    if (source / "config" / "default.yaml").is_file():
+        return source
+    for base in (sys.prefix, site.getuserbase(), sys.base_prefix):
+        installed = Path(base) / "share" / "auxhil"
+        if (installed / "config" / "default.yaml").is_file():
+            return installed
+    return source  # reading the file then fails with an error that names this path
+
+
+#: the folder holding the shipped ``config/`` and ``dbc/``
+DATA_ROOT = _data_root()
 #: the parameter file shipped with auxhil
-DEFAULT_CONFIG = Path(__file__).resolve().parent.parent / "config" / "default.yaml"
+DEFAULT_CONFIG = DATA_ROOT / "config" / "default.yaml"
 
 
 @dataclass(frozen=True)

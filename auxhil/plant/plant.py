@@ -82,7 +82,7 @@ class Plant:
         """Back to ``t = 0``: initial states, tick 0 (counters are kept)."""
         self.tick = 0
         self.states = [d.initial_state() for d in self.devices]
-        self.held = [dict(d.idle_outputs()) for d in self.devices]
+        self.held: list[Mapping[str, float]] = [dict(d.idle_outputs()) for d in self.devices]
         self.belt_state: BeltState = self.belt.initial_state(self.defaults["engine_speed_rpm"])
         self._belt_started = False
 
@@ -110,7 +110,7 @@ class Plant:
                 u[name] = v
                 continue
             counters = self.counters
-            if math.isnan(v) or math.isinf(v) and not (v > 0 and math.isinf(lim[1])):
+            if math.isnan(v) or (math.isinf(v) and not (v > 0 and math.isinf(lim[1]))):
                 counters.non_finite_inputs[name] = counters.non_finite_inputs.get(name, 0) + 1
                 continue
             counters.clamped[name] = counters.clamped.get(name, 0) + 1
