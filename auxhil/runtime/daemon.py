@@ -482,6 +482,7 @@ class Daemon:
             return
         self._started = True
         self.buses.open()
+        opened = False
         try:
             if self.ecu_buses is not None:
                 self.ecu_buses.open()
@@ -490,9 +491,10 @@ class Daemon:
 
                 self.recorder = Recorder(self.record_path, max_bytes=self.record_max_bytes)
                 self._record = self.recorder.record
-        except BaseException:
-            self.close()
-            raise
+            opened = True
+        finally:
+            if not opened:  # whatever stopped the start (also Ctrl-C): close what was opened
+                self.close()
         apply_realtime(self.config.runtime)
 
     def close(self) -> None:
