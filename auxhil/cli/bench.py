@@ -27,6 +27,8 @@ import sys
 import time
 from typing import Any
 
+from auxhil.cli.options import add_set_option
+
 LOG = logging.getLogger(__name__)
 
 
@@ -38,7 +40,7 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--seconds", type=float, default=10.0, metavar="S", help="how long to run (default 10)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="parameter override")
+    add_set_option(p)
     p.add_argument("--no-mil", action="store_true", help="skip the alternator mil-model figure")
     p.set_defaults(func=_run)
 

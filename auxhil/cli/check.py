@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from auxhil.cli.options import add_set_option
 from auxhil.config import Config, load_config
 
 if TYPE_CHECKING:
@@ -23,7 +24,7 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
         description="Check a parameter file: every key, type and range; say ok or list every problem.",
     )
     p.add_argument("config", type=Path, nargs="?", help="parameter file (default: the shipped one)")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="parameter override")
+    add_set_option(p)
     p.set_defaults(func=_run)
 
 

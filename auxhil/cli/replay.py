@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from auxhil.cli.options import add_config_options
 from auxhil.config import load_config
 from auxhil.errors import AuxhilError, BusError, ConfigError, LogError
 
@@ -32,8 +33,7 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
         description="Replay bus logs (any format python-can reads) through the simulator.",
     )
     p.add_argument("logs", type=Path, nargs="+", metavar="LOG", help="log files or folders of logs")
-    p.add_argument("--config", type=Path, help="parameter file (default: the shipped one)")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="parameter override")
+    add_config_options(p)
     p.add_argument("--out", type=Path, help="output log (format by extension); a folder for several logs")
     p.add_argument("--out-format", metavar="SUFFIX", help="with several logs: output format such as .blf "
                    "(default: each input's own)")

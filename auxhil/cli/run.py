@@ -17,6 +17,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from auxhil.cli.options import add_config_options
 from auxhil.config import DEFAULT_CONFIG, load_config, parse_override
 from auxhil.errors import AuxhilError, ConfigError
 
@@ -28,10 +29,9 @@ DRIVE_CYCLE = DEFAULT_CONFIG.parent / "scenarios" / "drive_cycle.yaml"
 
 def add_bus_arguments(p: argparse.ArgumentParser) -> None:
     """``--config``, ``--interface``, ``--channel``, ``--set`` (shared with ``auxhil ecu``)."""
-    p.add_argument("--config", type=Path, help="parameter file (default: the shipped config/default.yaml)")
     p.add_argument("--interface", help="python-can interface of the main bus (overrides bus.interface)")
     p.add_argument("--channel", help="its channel, e.g. vcan0 (overrides bus.channel)")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="parameter override (repeatable)")
+    add_config_options(p)
 
 
 def overrides_of(args: argparse.Namespace) -> dict[str, Any]:

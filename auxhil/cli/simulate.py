@@ -8,6 +8,7 @@ import sys
 import time
 from pathlib import Path
 
+from auxhil.cli.options import add_set_option
 from auxhil.config import parse_override
 from auxhil.errors import MissingExtraError
 from auxhil.scenario import load_scenario
@@ -27,7 +28,7 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--fidelity", choices=("hil", "mil"), help="override the scenario's fidelity")
     p.add_argument("--step", type=float, dest="step_s", help="base step in s (default: the fidelity's)")
     p.add_argument("--every", type=int, default=1, metavar="N", help="keep every N-th step in the CSV")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="parameter override")
+    add_set_option(p)
     p.add_argument("--no-plot", action="store_true", help="do not write signals.png")
     p.set_defaults(func=_run)
 

@@ -12,6 +12,7 @@ import logging
 import sys
 from pathlib import Path
 
+from auxhil.cli.options import add_config_options
 from auxhil.config import load_config
 from auxhil.errors import AuxhilError, ConfigError, LogError
 
@@ -25,8 +26,7 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
         description="Replay logs that also hold measured device signals and score the simulation against them.",
     )
     p.add_argument("logs", type=Path, nargs="+", metavar="LOG", help="log files or folders of logs")
-    p.add_argument("--config", type=Path, help="parameter file (default: the shipped one)")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="parameter override")
+    add_config_options(p)
     p.add_argument("--signal", action="append", dest="signals", metavar="NAME",
                    help="score only this measured output (repeatable; default: every one mapped)")
     p.add_argument("--shift", default="0", metavar="S|auto",
