@@ -75,6 +75,11 @@ class RuntimeParams:
     status_interval_s: float
     #: most overruns per status interval for the loop to count as healthy (sd_notify WATCHDOG=1), count
     watchdog_max_overruns: int
+    #: plant steps a frame may take when simulated time is behind the wall-clock grid after skipped
+    #: frames, count (1 = never catch up: simulated time falls behind by one frame per skipped frame)
+    catchup_max_steps: int
+    #: behind by more than this after a stall, simulated time jumps to the wall clock instead, s
+    resync_after_s: float
 
     def __post_init__(self) -> None:
         c = Checks(self)
@@ -87,6 +92,8 @@ class RuntimeParams:
         c.in_range("stats_interval_s", 0.0, 86400.0)
         c.in_range("status_interval_s", 0.0, 86400.0)
         c.in_range("watchdog_max_overruns", 0, 1_000_000)
+        c.in_range("catchup_max_steps", 1, 16)
+        c.in_range("resync_after_s", 0.0, 3600.0)
         c.done()
 
 

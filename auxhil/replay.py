@@ -4,8 +4,8 @@ Offline (:func:`replay_log`): the log's frames are decoded through the
 mapping and the plant is stepped on the frame grid of simulated time that
 follows the log's timestamps: tick ``k`` is log time ``t0 + k h`` (``t0`` the
 first frame's timestamp, ``h`` the plant step); before stepping tick ``k``
-every frame stamped at or before it is fed, so a frame is seen at most one
-frame after it was sent.  Gaps cost no waiting (the plant steps through them
+every frame stamped before ``t0 + (k + 1/2) h`` is fed (each frame goes to its
+nearest tick), so a frame is seen at most half a frame before or after it was sent.  Gaps cost no waiting (the plant steps through them
 as fast as it goes and the inputs time out as they would on a bus).
 Nothing depends on the wall clock, so the same log gives byte-identical
 outputs:
@@ -43,8 +43,10 @@ from auxhil.plant.plant import build_plant
 
 LOG = logging.getLogger(__name__)
 
-#: a frame stamped this little after a tick still belongs to it (text logs round to 1 us)
-TICK_SLACK_S = 1.5e-6
+#: a frame stamped up to this share of a frame after a tick belongs to it: frames go to the
+#: nearest tick, so that the jitter with which a sender's frames of one cycle are stamped (a few
+#: microseconds to a fraction of a frame after the deadline) does not push some of them one frame late
+TICK_SLACK_FRAMES = 0.5
 _CSV_CHUNK = 4096
 
 
@@ -200,7 +202,7 @@ def replay_log(
         feed = codec.feed
         last_in = t0
         while pending is not None:
-            limit = t0 + tick * h + TICK_SLACK_S
+            limit = t0 + (tick + TICK_SLACK_FRAMES) * h
             while pending is not None and pending.timestamp <= limit:
                 last_in = max(last_in, pending.timestamp)
                 feed(pending, pending.timestamp - t0, role_of(pending))

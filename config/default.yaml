@@ -18,6 +18,8 @@ runtime:
   stats_interval_s: 10.0   # s; estimate: a frame-statistics log line every 10 s
   status_interval_s: 1.0   # s; issue 5: one-line live status on stderr every second
   watchdog_max_overruns: 10  # count per status interval; estimate: above 1 % of frames the loop is not healthy
+  catchup_max_steps: 2     # count; estimate: one extra plant step per frame while behind recovers a 50 % skip rate
+  resync_after_s: 0.1      # s; estimate: after a stall longer than ~6 frames the plant time jumps, states kept
 
 belt:
   compressor_speed_ratio: 1.5   # -; thesis 5.2.1: compressor pulley 1.5 x crank (speed ratio, DESIGN note 1)

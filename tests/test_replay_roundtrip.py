@@ -46,18 +46,36 @@ def test_replay_equals_simulate_of_the_quantised_scenario(tmp_path: Path, suffix
 
 
 @pytest.mark.parametrize("suffix", [".asc", ".blf", ".log"])
-def test_recording_lateness_below_one_frame_costs_at_most_one_frame(tmp_path: Path, suffix: str,
+def test_recording_jitter_below_half_a_frame_costs_nothing(tmp_path: Path, suffix: str,
+                                                           reference: simulate.SimResult) -> None:
+    """Frames stamped up to 0.45 frame after their deadline (a real-time recording) go to their own tick."""
+    h = scenario().config.runtime.frame_s
+    log = write_ecu_log(tmp_path / f"jitter{suffix}", jitter=seeded_jitter(0.45 * h))
+    result = replay_log(log, scenario().config, keep=True)
+    for name in OUTPUTS:
+        np.testing.assert_allclose(result.column(name), reference.column(name)[: result.steps],
+                                   rtol=1e-9, atol=1e-9, err_msg=name)
+
+
+@pytest.mark.parametrize("suffix", [".asc", ".blf", ".log"])
+@pytest.mark.parametrize("late", ["random up to 0.9", "always 0.6"])
+def test_recording_lateness_below_one_frame_costs_at_most_one_frame(tmp_path: Path, suffix: str, late: str,
                                                                     reference: simulate.SimResult) -> None:
-    """Frames stamped up to 0.9 frame late (a real-time recording) land on their tick or the next:
+    """Frames stamped up to 0.9 frame late land on their nearest tick, their own or the next:
     each output differs from `simulate` by at most its own largest change within one frame (5 % margin:
     inputs of different messages are delayed by different amounts, so the response is not a pure shift)."""
     h = scenario().config.runtime.frame_s
-    log = write_ecu_log(tmp_path / f"late{suffix}", jitter=seeded_jitter(0.9 * h))
+    # (the first frame fixes the log's t0: "always" late means after it)
+    jitter = seeded_jitter(0.9 * h) if late.startswith("random") else (lambda tick: 0.6 * h if tick else 0.0)
+    log = write_ecu_log(tmp_path / f"late{suffix}", jitter=jitter)
     result = replay_log(log, scenario().config, keep=True)
     n = result.steps
+    seen = False
     for name in OUTPUTS:
         ref = reference.column(name)[: n + 1]
         one_frame = np.max(np.abs(np.diff(ref)))
         err = np.max(np.abs(result.column(name) - ref[:n]))
         assert err <= 1.05 * one_frame + 1e-9, (name, err, one_frame)
-        assert err > 0.0 or one_frame == 0.0  # the lateness was seen
+        seen = seen or err > 0.0
+    if late.startswith("always"):
+        assert seen  # every frame more than half a frame late: each is seen one frame late

@@ -98,6 +98,11 @@ class DaemonResult:
             f"auxhil stopped ({self.stop_reason}) at t={self.sim_time_s:.2f} s: {self.stats.line()}; "
             f"bus {bus}; device faults {faults}; reloads {self.reloads} (refused {self.reloads_refused})"
             + (f"; recorded {self.recorded} frames" if self.recorded else "")
+            + (
+                f"; simulated time caught up {self.extra['catchup_steps']} steps, jumped {self.extra['resyncs']} times"
+                if self.extra.get("catchup_steps") or self.extra.get("resyncs")
+                else ""
+            )
         )
 
 
@@ -276,6 +281,11 @@ class Daemon:
         self._reload_result: tuple[Config, Plant] | BaseException | None = None
         self._reload_lock = threading.Lock()
         self.reloads = 0
+        #: extra plant steps taken to catch up after skipped frames, and jumps of simulated time
+        self.catchup_steps = 0
+        self.resyncs = 0
+        self._catchup_max = rt.catchup_max_steps
+        self._resync_frames = max(1, round(rt.resync_after_s / self.frame_s))
         self.reloads_refused = 0
         self._wall = time.time
         self._gc_managed = False
@@ -333,7 +343,18 @@ class Daemon:
         for port, role in self.buses.readers:
             port.drain(feed, now, role, record)
         codec = self.codec
-        outputs = self.plant.step(codec.inputs(now))
+        plant = self.plant
+        behind = tick - plant.tick  # frames the plant's time is behind the wall-clock grid (skips)
+        if behind > self._resync_frames:  # a long stall: simulated time jumps, the states stay
+            plant.tick = tick
+            self.resyncs += 1
+            behind = 0
+        u = codec.inputs(now)
+        outputs = plant.step(u)
+        if behind > 0:  # catch up after skipped frames, a bounded number of steps per frame
+            for _ in range(min(behind, self._catchup_max - 1)):
+                outputs = plant.step(u)
+                self.catchup_steps += 1
         self.outputs = outputs
         due = codec.frames_due(tick, self.frame_s, outputs, self.status, self._wall())
         if due:
@@ -564,6 +585,7 @@ class Daemon:
             reloads=self.reloads,
             reloads_refused=self.reloads_refused,
             recorded=int(recorded or 0),
+            extra={"catchup_steps": self.catchup_steps, "resyncs": self.resyncs},
         )
 
     def _install_signals(self) -> dict[int, Any]:

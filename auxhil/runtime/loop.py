@@ -21,9 +21,9 @@ deadline).  The policy
 decides what follows:
 
 * ``skip``: continue with the first deadline that has not yet passed; the
-  frames in between are *skipped* (counted) and never run, so the plant's
-  simulated time (``tick * h``) falls behind the wall clock by one frame per
-  skipped frame while the cyclic messages stay on the wall-clock grid;
+  frames in between are *skipped* (counted) and never run, while the cyclic
+  messages stay on the wall-clock grid (the daemon then lets the plant's
+  simulated time catch up, ``runtime.catchup_max_steps``);
 * ``stop``: the loop ends after the overrunning frame with
   :attr:`FrameLoop.stop_reason` set (the daemon then stops cleanly).
 

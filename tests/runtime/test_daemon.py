@@ -6,6 +6,7 @@ import math
 from typing import Any
 
 import can
+import numpy as np
 import pytest
 
 from auxhil.config import load_config
@@ -198,3 +199,42 @@ def test_builtin_ecu_loops_its_scenario_even_when_the_wrap_frame_is_skipped(tmp_
         assert daemon.outputs["engine_speed_rpm"] == pytest.approx(1700, abs=1)
     finally:
         daemon.close()
+
+
+def _stall_one_frame(sim: SimHarness, frames: float) -> None:
+    """The next frame computes ``frames`` frames long (on the fake clock)."""
+    plant_step = sim.daemon.plant.step
+    clock = sim.clock
+
+    def slow_step(inputs: dict[str, float]) -> dict[str, float]:
+        clock.advance(frames * FRAME)
+        sim.daemon.plant.step = plant_step  # type: ignore[method-assign]
+        return plant_step(inputs)
+
+    sim.daemon.plant.step = slow_step  # type: ignore[method-assign]
+    sim.step(1)
+
+
+@pytest.mark.parametrize(("catchup", "lag"), [(1, 4), (2, 0), (3, 0)])
+def test_simulated_time_catches_up_after_skipped_frames(catchup: int, lag: int) -> None:
+    with _harness(**{"runtime.catchup_max_steps": catchup}) as sim:
+        sim.run_for(0.2)
+        _stall_one_frame(sim, 4.5)  # frames 4 frames' worth skipped
+        assert sim.daemon.loop.stats.skipped == 4
+        sim.run_for(0.1)
+        # the plant's time is tick * h: it is behind the wall-clock grid only without catch-up
+        assert sim.daemon.loop.tick - sim.daemon.plant.tick == lag
+        assert sim.daemon.catchup_steps == (0 if catchup == 1 else 4)
+        assert sim.daemon.resyncs == 0
+
+
+def test_a_long_stall_makes_simulated_time_jump_and_keeps_the_states() -> None:
+    with _harness(**{"runtime.resync_after_s": 0.1}) as sim:
+        sim.ecu.set(engine_speed_rpm=2000)
+        sim.run_for(0.5)
+        soc = sim.outputs["battery_soc"]
+        _stall_one_frame(sim, 200.5)  # 0.32 s stalled
+        sim.step(1)
+        assert sim.daemon.resyncs == 1
+        assert sim.daemon.loop.tick == sim.daemon.plant.tick
+        np.testing.assert_allclose(sim.outputs["battery_soc"], soc, atol=1e-4)  # no jump in the states
