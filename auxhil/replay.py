@@ -5,8 +5,9 @@ mapping and the plant is stepped on the frame grid of simulated time that
 follows the log's timestamps: tick ``k`` is log time ``t0 + k h`` (``t0`` the
 first frame's timestamp, ``h`` the plant step); before stepping tick ``k``
 every frame stamped before ``t0 + (k + 1/2) h`` is fed (each frame goes to its
-nearest tick), so a frame is seen at most half a frame before or after it was sent.  Gaps cost no waiting (the plant steps through them
-as fast as it goes and the inputs time out as they would on a bus).
+nearest tick), so a frame is seen at most half a frame before or after it was
+sent.  Gaps cost no waiting (the plant steps through them as fast as it goes
+and the inputs time out as they would on a bus).
 Nothing depends on the wall clock, so the same log gives byte-identical
 outputs:
 
