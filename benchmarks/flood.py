@@ -1,15 +1,19 @@
 """Flood: >= 20,000 unrelated frames/s on the daemon's virtual bus while it holds its cycle times (issue 7 item 5).
 
 The daemon runs in real time with the built-in ECU (drive cycle).  The flood
-of unrelated ids (0x500..0x53F, 8 bytes) is put on the bus between frames,
-as many as the elapsed time at ``--rate`` asks for, from the daemon's own thread: the cost
-of *sending* the flood is then not charged to the simulator's frame, as with
-a flood from another node on a real bus (``--thread`` floods from a second
-thread instead, which also competes for the GIL).  An observer on the same
-channel timestamps the simulator's 10 ms ``SIM_Torques`` frames to show the
-cycle time under load.
+of unrelated ids (0x500..0x53F, 8 bytes) arrives between frames, as many as
+the elapsed time at ``--rate`` asks for.  By default (``wire``) the frames are
+delivered straight into the daemon's receive queue, as a kernel delivers a
+flood from other nodes into a SocketCAN socket: what is measured is the
+simulator's cost of receiving it.  ``--via-bus`` sends them through
+python-can's virtual bus from the daemon's own thread instead, which also
+charges the benchmark's own sending (a deep copy per frame and receiver, the
+ECU's and the observer's included) to the daemon's process; ``--thread``
+sends them through the bus from a second thread, which also competes for the
+GIL.  An observer on the same channel timestamps the simulator's 10 ms
+``SIM_Torques`` frames to show the cycle time under load.
 
-    .venv/bin/python benchmarks/flood.py [--seconds 20] [--rate 20000] [--thread]
+    .venv/bin/python benchmarks/flood.py [--seconds 20] [--rate 20000] [--via-bus | --thread]
 """
 
 from __future__ import annotations
@@ -36,7 +40,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seconds", type=float, default=20.0)
     ap.add_argument("--rate", type=float, default=20_000.0, help="flood frames per second")
-    ap.add_argument("--thread", action="store_true", help="flood from a second thread")
+    ap.add_argument("--thread", action="store_true", help="flood through the bus from a second thread")
+    ap.add_argument("--via-bus", action="store_true", help="flood through the virtual bus from the daemon's thread")
     ap.add_argument("--json", help="also write the figures to this file")
     args = ap.parse_args()
 
@@ -75,9 +80,14 @@ def main() -> int:
             last[0] = now
             n = int(owed[0])
             owed[0] -= n
-            send = flood_bus.send
-            for i in range(n):
-                send(flood_msgs[(sent[0] + i) & 63], 0.0)
+            if args.via_bus:
+                send = flood_bus.send
+                for i in range(n):
+                    send(flood_msgs[(sent[0] + i) & 63], 0.0)
+            else:  # the wire: straight into the daemon's receive queue
+                put = wire.put_nowait
+                for i in range(n):
+                    put(flood_msgs[(sent[0] + i) & 63])
             sent[0] += n
         observe()
 
@@ -97,6 +107,7 @@ def main() -> int:
     daemon.loop.housekeeping = housekeeping
     thread = threading.Thread(target=flood_thread, daemon=True) if args.thread else None
     daemon.start()
+    wire = daemon.buses.ports[0].bus.queue  # type: ignore[union-attr]  # the virtual bus's receive queue
     if thread is not None:
         sys.setswitchinterval(2e-4)
         thread.start()
@@ -116,7 +127,7 @@ def main() -> int:
         "seconds": round(wall, 2),
         "flood_frames_sent": sent[0],
         "flood_rate_per_s": round(sent[0] / wall),
-        "flood_mode": "thread" if args.thread else "between frames",
+        "flood_mode": "thread" if args.thread else ("via bus, between frames" if args.via_bus else "wire"),
         "unknown_ids_counted": result.codec.get("unknown_id"),
         "frames": s.frames,
         "compute_us": {"median": s.compute_median_us, "p99": s.compute_p99_us, "max": round(s.compute_max_us, 1)},
