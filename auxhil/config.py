@@ -113,6 +113,8 @@ class InputParams:
     alternator_lrc_s: float
     #: LIN excitation current limit, A
     alternator_exc_limit_a: float
+    #: LIN load-response-control cut-off, alternator rotor rpm
+    alternator_lrc_cutoff_rpm: float
     #: compressor clutch, 0/1
     ac_clutch: float
     #: compressor control-valve duty, 0..1

@@ -46,6 +46,10 @@ INPUTS: dict[str, Signal] = {
         Signal("alternator_setpoint_v", "V", 10.6, 16.0, "LIN target voltage"),
         Signal("alternator_lrc_s", "s", 0.0, 20.0, "LIN load-response-control ramp time, 0 = off"),
         Signal("alternator_exc_limit_a", "A", 0.0, 20.0, "LIN excitation current limit"),
+        Signal(
+            "alternator_lrc_cutoff_rpm", "rpm", 0.0, 20000.0,
+            "LIN LRC cut-off: alternator rotor speed above which load-response control is off",
+        ),
         Signal("ac_clutch", "0/1", 0.0, 1.0, "compressor clutch engaged"),
         Signal("ac_duty", "0..1", 0.0, 1.0, "compressor control-valve PWM duty"),
         Signal("ac_cooling_demand", "0..1", 0.0, 1.0, "fluid-power set point, share of maximum"),

@@ -38,6 +38,7 @@ inputs:
   electrical_load_w: 600.0       # W; estimate: base load of a car with lights off
   alternator_setpoint_v: 14.3    # V; data sheet: typical LIN regulator default regulation voltage
   alternator_lrc_s: 0.0          # s; LRC off
+  alternator_lrc_cutoff_rpm: 3000.0  # rotor rpm; estimate: LRC matters around idle (1000 crank rpm x 3)
   alternator_exc_limit_a: 7.5    # A; estimate: field current of a 150 A machine at full excitation
   ac_clutch: 0.0                 # 0/1; AC off
   ac_duty: 0.0                   # 0..1; minimum stroke
@@ -74,6 +75,7 @@ mapping:
     electrical_load_w: {message: OP_Inputs, signal: ElectricalLoad, bus: main, factor: 1.0, timeout_s: null, alive: OpInputs_Alive, fallback: null}         # W; 0x130
     alternator_setpoint_v: {message: LIN_AltControl, signal: AltTargetVoltage, bus: lin, factor: 1.0, timeout_s: null, alive: AltControl_Alive, fallback: null}  # V; dbc/auxhil_lin.dbc, LIN id 0x29
     alternator_lrc_s: {message: LIN_AltControl, signal: AltLrcRamp, bus: lin, factor: 1.0, timeout_s: null, alive: AltControl_Alive, fallback: null}         # s
+    alternator_lrc_cutoff_rpm: {message: LIN_AltControl, signal: AltLrcCutoffSpeed, bus: lin, factor: 1.0, timeout_s: null, alive: AltControl_Alive, fallback: null}  # rotor rpm
     alternator_exc_limit_a: {message: LIN_AltControl, signal: AltExcLimit, bus: lin, factor: 1.0, timeout_s: null, alive: AltControl_Alive, fallback: null}  # A
     ac_clutch: {message: ECU_AcCommand, signal: AcClutch, bus: main, factor: 1.0, timeout_s: null, alive: AcCommand_Alive, fallback: null}                   # 0/1; 0x110
     ac_duty: {message: ECU_AcCommand, signal: AcValveDuty, bus: main, factor: 1.0, timeout_s: null, alive: AcCommand_Alive, fallback: null}                  # 0..1
@@ -202,7 +204,7 @@ regulator:
   default_lrc_s: 0.0                     # s; estimate: LRC off in fallback mode
   default_exc_limit_a: 8.0               # A; estimate: no excitation limit below the field's own 16 V / R_r
   lin_timeout_s: 3.0                     # s; estimate: a few seconds without master frames, typical of LIN regulators
-  lrc_cutoff_rotor_rpm: 3000.0           # rpm; estimate: LRC matters around idle (1000 crank rpm x 3); frame 0x29 may set it
+  default_lrc_cutoff_rotor_rpm: 3000.0   # rpm; estimate: LRC cut-off after a LIN timeout, as inputs.alternator_lrc_cutoff_rpm
   exc_limit_gain_per_a: 0.2              # duty/A; estimate: pulls the duty down when the field overshoots its limit
   preexcitation_duty: 0.2                # -; estimate: pre-excitation duty at standstill, limits the battery drain
   mechanical_flag_rotor_rpm: 500.0       # rpm; estimate: below this the regulator sees no phase signal (belt / standstill)

@@ -10,7 +10,7 @@ from auxhil.cli import main
 def test_default_mapping_is_summarised(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["check"]) == 0
     out = capsys.readouterr().out
-    assert "mapping: 12 inputs, 9 sent messages (main: 4 subscribed ids, lin: 1 subscribed ids)" in out
+    assert "mapping: 13 inputs, 9 sent messages (main: 4 subscribed ids, lin: 1 subscribed ids)" in out
 
 
 def test_check_lists_every_mapping_problem(capsys: pytest.CaptureFixture[str]) -> None:

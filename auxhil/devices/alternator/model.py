@@ -114,6 +114,7 @@ class AlternatorModel(DeviceModel):
         "alternator_lrc_s",
         "alternator_exc_limit_a",
         "alternator_lin_age_s",
+        "alternator_lrc_cutoff_rpm",
     )
     outputs: ClassVar[Mapping[str, str]] = {
         "alt_torque_nm": "Nm",
@@ -176,6 +177,7 @@ class AlternatorModel(DeviceModel):
             u["alternator_lrc_s"],
             u["alternator_exc_limit_a"],
             u["alternator_lin_age_s"],
+            u["alternator_lrc_cutoff_rpm"],
             mp.rotor_resistance_ohm,
             mp.freewheel_diode_drop_v,
         )

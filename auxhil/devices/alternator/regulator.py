@@ -10,9 +10,8 @@ LIN):
 * **load-response control (LRC)**: with a ramp time ``alternator_lrc_s > 0``
   the duty rises by at most ``h / lrc_s`` per step (0 to 100 % in
   ``lrc_s``), so after a load increase the torque on the engine rises over
-  that time; decreases are immediate; disabled at rotor speeds above
-  ``lrc_cutoff_rotor_rpm`` (LIN frame 0x29 carries that cut-off too: the bus
-  layer may feed this parameter);
+  that time; decreases are immediate; disabled at rotor speeds above the
+  cut-off ``alternator_lrc_cutoff_rpm`` (LIN frame 0x29 carries it);
 * **excitation current limit** ``alternator_exc_limit_a``: the duty is
   capped at the value that holds the field current at the limit (feed
   forward from ``R_r``), and pulled down further if the measured current
@@ -71,8 +70,8 @@ class RegulatorParams:
     default_exc_limit_a: float
     #: LIN master frames older than this are a timeout, s
     lin_timeout_s: float
-    #: LRC is disabled above this rotor speed, rpm
-    lrc_cutoff_rotor_rpm: float
+    #: LRC cut-off after a LIN timeout: LRC is disabled above this rotor speed, rpm
+    default_lrc_cutoff_rotor_rpm: float
     #: gain pulling the duty down when the field current exceeds its limit, duty per A
     exc_limit_gain_per_a: float
     #: duty ceiling while the rotor does not turn, 0..1
@@ -101,7 +100,7 @@ class RegulatorParams:
         c.non_negative("default_lrc_s")
         c.non_negative("default_exc_limit_a")
         c.positive("lin_timeout_s")
-        c.non_negative("lrc_cutoff_rotor_rpm")
+        c.non_negative("default_lrc_cutoff_rotor_rpm")
         c.non_negative("exc_limit_gain_per_a")
         c.in_range("preexcitation_duty", 0.0, 1.0)
         c.non_negative("mechanical_flag_rotor_rpm")
@@ -166,6 +165,7 @@ def regulate(
     lrc_s: float,
     exc_limit_a: float,
     lin_age_s: float,
+    lrc_cutoff_rpm: float,
     field_resistance_ohm: float,
     freewheel_drop_v: float,
 ) -> tuple[RegulatorState, RegulatorOutput]:
@@ -175,6 +175,7 @@ def regulate(
     if timeout or not math.isfinite(setpoint_request_v):
         v_set = p.default_setpoint_v
         lrc = p.default_lrc_s
+        cutoff = p.default_lrc_cutoff_rotor_rpm
         limit = p.default_exc_limit_a
         request = x.last_request_v
     else:
@@ -183,6 +184,7 @@ def regulate(
             clamps += 1
         request = setpoint_request_v
         lrc = lrc_s
+        cutoff = lrc_cutoff_rpm
         limit = exc_limit_a
     alpha = 1.0 - math.exp(-h / p.voltage_filter_s)
     v_meas = x.v_meas + alpha * (v_bplus - x.v_meas)
@@ -203,7 +205,7 @@ def regulate(
     if standstill and p.preexcitation_duty < ceiling:
         ceiling = p.preexcitation_duty
     upper = ceiling
-    if lrc > 0.0 and rotor_rpm < p.lrc_cutoff_rotor_rpm:
+    if lrc > 0.0 and rotor_rpm < cutoff:
         ramp = x.duty + h / lrc
         upper = min(upper, ramp)
     duty = raw

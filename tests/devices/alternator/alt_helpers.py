@@ -20,6 +20,7 @@ BASE_INPUTS = {
     "alternator_lrc_s": 0.0,
     "alternator_exc_limit_a": 8.0,
     "alternator_lin_age_s": 0.0,
+    "alternator_lrc_cutoff_rpm": 3000.0,
 }
 
 

@@ -8,7 +8,7 @@ import pytest
 from auxhil.devices.alternator.regulator import initial_regulator, regulate
 from auxhil.signals import RPM_TO_RAD_S
 
-from .alt_helpers import default_params, model, run
+from .alt_helpers import BASE_INPUTS, default_params, model, run
 
 #: battery EMF above 14.3 V at t = 0: the duty starts from zero at light load
 CHARGED = default_params(battery={"initial_soc": 0.95, "initial_polarization_v": 2.0})
@@ -42,7 +42,7 @@ def test_lrc_torque_rise_takes_the_configured_ramp_time(lrc_s: float) -> None:
 
 @pytest.mark.parametrize(("lrc_s", "rotor_rpm"), [(0.0, 2400.0), (3.0, 4500.0)])
 def test_without_lrc_or_above_its_cut_off_the_torque_rises_at_once(lrc_s: float, rotor_rpm: float) -> None:
-    assert rotor_rpm < CHARGED.regulator.lrc_cutoff_rotor_rpm or lrc_s > 0.0
+    assert rotor_rpm < BASE_INPUTS["alternator_lrc_cutoff_rpm"] or lrc_s > 0.0
     r = run(model("hil", CHARGED), STEP_T + 2.0, 1.6e-3, rotor_rpm, load_step(lrc_s))
     # the field's own lag (L_r / R_r = 125 ms) and the PI are all that is left: a quarter
     # of the 3 s ramp at most
@@ -98,7 +98,7 @@ def test_each_new_out_of_range_request_is_counted_once() -> None:
     x = initial_regulator(p, 14.0)
     counts = []
     for request in (14.3, 17.0, 17.0, 17.0, 9.0, 9.0, 14.3, 17.0):
-        x, _ = regulate(p, x, 1.6e-3, 14.0, 3.0, 4500.0 * RPM_TO_RAD_S, request, 0.0, 8.0, 0.0, 2.0, 0.7)
+        x, _ = regulate(p, x, 1.6e-3, 14.0, 3.0, 4500.0 * RPM_TO_RAD_S, request, 0.0, 8.0, 0.0, 3000.0, 2.0, 0.7)
         counts.append(x.clamps)
     assert counts == [0, 1, 1, 1, 2, 2, 2, 3]
     # the model reports the count
@@ -106,3 +106,20 @@ def test_each_new_out_of_range_request_is_counted_once() -> None:
             lambda t: {"alternator_setpoint_v": 18.0 if t > 0.02 else 14.3})
     assert r["alt_setpoint_clamps"][-1] == 1.0
     np.testing.assert_allclose(r["alt_setpoint_active_v"][-1], 16.0)
+
+
+@pytest.mark.parametrize(("cutoff_rpm", "ramped"), [(3000.0, True), (2000.0, False)])
+def test_the_lin_lrc_cut_off_speed_decides_whether_the_ramp_applies(cutoff_rpm: float, ramped: bool) -> None:
+    """At 2400 rotor rpm a 3 s LRC ramps the duty below a 3000 rpm cut-off sent over LIN, not above 2000 rpm."""
+    lrc_s = 3.0
+
+    def inputs(t: float) -> dict[str, float]:
+        return {**load_step(lrc_s)(t), "alternator_lrc_cutoff_rpm": cutoff_rpm}  # type: ignore[operator]
+
+    r = run(model("hil", CHARGED), STEP_T + lrc_s + 1.5, 1.6e-3, 2400.0, inputs)
+    t, duty = r["t"], r["alt_duty"]
+    half_way = duty[(t > STEP_T + 0.45 * lrc_s) & (t < STEP_T + 0.55 * lrc_s)].mean()
+    if ramped:
+        np.testing.assert_allclose(half_way, 0.5, atol=0.06)  # 1 / lrc_s per second from zero
+    else:
+        assert half_way > 0.9  # the field went to (nearly) full duty at once
