@@ -611,10 +611,11 @@ class Codec:
                 )
                 continue
             slot.timeout_s = float(timeout)  # type: ignore[arg-type]
-            fallback = imap.fallback if imap.fallback is not None else input_defaults[name]
-            slot.fallback = float(fallback)
+            hold = imap.fallback == "hold"
+            fallback = input_defaults[name] if imap.fallback is None or hold else imap.fallback
+            slot.fallback = float(fallback)  # with ``hold``: the value until the first frame arrives
             slot.value = slot.fallback
-            slot.hold = imap.bus == "lin"
+            slot.hold = imap.bus == "lin" or hold
             slot.rx = rx
             rx.slots.append(slot)
             slots.append(slot)

@@ -61,15 +61,16 @@ class InputMap:
     timeout_s: float | None
     #: the message's alive-counter signal; null = the message has none
     alive: str | None
-    #: value after a timeout, in the plant input's unit; null = the ``inputs`` section's value
-    fallback: float | None
+    #: value after a timeout, in the plant input's unit; null = the ``inputs`` section's value;
+    #: ``hold`` = keep the last value received (still flagged as timed out)
+    fallback: float | Literal["hold"] | None
 
     def __post_init__(self) -> None:
         problems: list[tuple[str, str]] = []
         _check_factor(problems, self.factor)
         if self.timeout_s is not None and not (math.isfinite(self.timeout_s) and self.timeout_s > 0):
             problems.append(("timeout_s", f"expected a number > 0 or null, but got {self.timeout_s!r}"))
-        if self.fallback is not None and math.isnan(self.fallback):
+        if isinstance(self.fallback, float) and math.isnan(self.fallback):
             problems.append(("fallback", f"expected a number or null, but got {self.fallback!r}"))
         if problems:
             raise ParameterError(problems)
