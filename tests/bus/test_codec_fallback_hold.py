@@ -24,5 +24,6 @@ def test_a_silent_engine_frame_falls_back_as_configured(fallback: object, expect
 
 
 def test_a_fallback_that_is_neither_a_number_nor_hold_is_refused() -> None:
-    with pytest.raises(ConfigError, match=r"mapping.inputs.engine_speed_rpm.fallback: expected a number or one of 'hold' or null, but got 'keep'"):
+    expected = r"mapping.inputs.engine_speed_rpm.fallback: expected a number or one of 'hold' or null, but got 'keep'"
+    with pytest.raises(ConfigError, match=expected):
         load_config(overrides={"mapping.inputs.engine_speed_rpm.fallback": "keep"})
