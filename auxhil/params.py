@@ -243,8 +243,3 @@ def build_into(cls: type[T], data: Any, path: str, errors: list[str]) -> T | Non
     except ParameterError as err:
         errors.extend(f"{prefix}{name}: {message}" for name, message in err.problems)
         return None
-
-
-def field_names(cls: type) -> tuple[str, ...]:
-    """The init field names of a parameter dataclass, in declaration order."""
-    return tuple(f.name for f in dataclasses.fields(cls) if f.init)

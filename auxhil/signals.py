@@ -88,17 +88,6 @@ OUTPUTS: dict[str, Signal] = {
 }
 
 
-def unit_of(name: str, extra: dict[str, str] | None = None) -> str:
-    """Unit of an input or output name (``extra`` holds device-specific outputs)."""
-    if name in OUTPUTS:
-        return OUTPUTS[name].unit
-    if name in INPUTS:
-        return INPUTS[name].unit
-    if extra and name in extra:
-        return extra[name]
-    raise KeyError(name)
-
-
 RPM_TO_RAD_S = 2.0 * math.pi / 60.0
 RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
 PA_PER_BAR = 1.0e5

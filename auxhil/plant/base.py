@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar, Literal
 
@@ -87,17 +87,6 @@ class DeviceModel(ABC):
     def idle_outputs(self) -> Outputs:
         """Outputs published while the model is faulted or before its first step."""
         return {name: 0.0 for name in self.outputs}
-
-
-def euler(
-    f: Callable[[float, np.ndarray, Inputs], np.ndarray],
-    t: float,
-    h: float,
-    x: np.ndarray,
-    u: Inputs,
-) -> np.ndarray:
-    """One explicit Euler step ``x + h f(t, x, u)`` (thesis (3.3))."""
-    return x + h * f(t, x, u)
 
 
 @dataclass(frozen=True)
