@@ -61,6 +61,9 @@ class RuntimeParams:
     overrun_policy: Literal["skip", "stop"]
     #: busy-wait this long before each deadline instead of sleeping, s (0 = sleep only)
     spin_s: float
+    #: wake this long before each deadline, rehearse the plant step on scratch results (warm caches)
+    #: and busy-wait the rest, s (0 = no warm-up); see ``auxhil.runtime.loop``
+    warmup_s: float
     #: SCHED_FIFO priority of the daemon, 1..99; 0 = normal scheduling
     realtime_priority: int
     #: CPUs the daemon is pinned to; empty = all
@@ -87,6 +90,8 @@ class RuntimeParams:
         c.in_range("mil_step_s", 1e-7, 1e-2)
         c.in_range("spin_s", 0.0, 0.01)
         c.check("spin_s", self.spin_s < self.frame_s, "less than frame_s")
+        c.in_range("warmup_s", 0.0, 0.01)
+        c.check("warmup_s", self.warmup_s < 0.5 * self.frame_s, "less than half of frame_s")
         c.in_range("realtime_priority", 0, 99)
         c.check("cpu_affinity", all(isinstance(v, int) and v >= 0 for v in self.cpu_affinity), "CPU numbers >= 0")
         c.in_range("stats_interval_s", 0.0, 86400.0)

@@ -28,9 +28,14 @@ LOG = logging.getLogger(__name__)
 
 
 class EcuEmulator:
-    """Sends ``scenario.inputs_at(t)`` as the mapping's command frames."""
+    """Sends ``scenario.inputs_at(t)`` as the mapping's command frames.
 
-    def __init__(self, scenario: Scenario, codec: Codec) -> None:
+    Each message goes out on its own ``GenMsgCycleTime`` grid; with
+    ``stagger`` (the default) message ``i`` of the mapping starts ``i`` frames
+    late, so that the cyclic frames do not all fall on one frame.
+    """
+
+    def __init__(self, scenario: Scenario, codec: Codec, stagger: bool = True) -> None:
         self.scenario = scenario
         #: how long the scenario lasts, s
         self.duration_s: float = scenario.duration_s
@@ -41,7 +46,10 @@ class EcuEmulator:
             message = rx.message
             if not message.cycle_time:
                 LOG.warning("%s has no GenMsgCycleTime: the emulated ECU sends it every frame", message.name)
-            tx = TxMessage(message, rx.role, rx.alive, "command")
+            # staggered by one frame each, as the simulator's own messages: a real ECU's COM stack does
+            # not send all its cyclic frames in one burst either (and the burst would set the worst frame)
+            # (``stagger=False``: every message starts at tick 0, the scenario's inputs all at t = 0)
+            tx = TxMessage(message, rx.role, rx.alive, "command", phase_ticks=len(self._tx) if stagger else 0)
             for slot in rx.slots:
                 tx.add(slot.signal, slot.name, slot.factor)
             self._tx.append(tx)

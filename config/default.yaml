@@ -11,6 +11,7 @@ runtime:
   mil_step_s: 0.00002      # s; estimate: 20 us resolves the pump's 10-vane ripple (~0.35 deg/step at 6000 rpm)
   overrun_policy: skip     # skip | stop; thesis 5.2: an overrun is an error on dSPACE, here skipping keeps a bench rig alive
   spin_s: 0.0              # s; estimate: 0 (sleep only); 0.0002 trims wake-up jitter on a loaded PREEMPT_RT host
+  warmup_s: 0.0003         # s; measured (benchmarks/sleep_penalty.py): a rehearsed plant step 0.3 ms ahead, then a spin, removes the VM's 2-3x wake-up penalty; 0 = sleep to the deadline
   realtime_priority: 0     # 1..99, 0 = normal; estimate: 80 on a rig (below the CAN IRQ threads at 90 in PREEMPT_RT)
   cpu_affinity: []         # CPU numbers, [] = all; estimate: pin to an isolated core on a rig (isolcpus)
   lock_memory: false       # mlockall; estimate: true on a rig (needs CAP_IPC_LOCK or LimitMEMLOCK=infinity)

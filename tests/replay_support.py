@@ -50,7 +50,7 @@ def write_ecu_log(
     """
     sc = sc or scenario()
     codec = Codec.from_config(sc.config, build_plant(sc.config).output_names)
-    ecu = EcuEmulator(sc, codec)
+    ecu = EcuEmulator(sc, codec, stagger=False)  # every command at t = 0, as `simulate` applies them
     h = sc.config.runtime.frame_s
     frames: list[can.Message] = []
     for tick in range(ecu.ticks(h)):

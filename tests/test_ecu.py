@@ -51,7 +51,7 @@ def test_frames_carry_the_scenario_values_and_defaults(outputs: tuple[str, ...])
     for tick in range(0, 1000):
         for role, msg in ecu.frames_due(tick, H):
             rx.feed(msg, tick * H, role)
-        if tick in (0, 312, 625, 999):
+        if tick in (10, 312, 625, 999):  # from tick 4 on every message has been sent once (staggered starts)
             u = rx.inputs(tick * H)
             # the 10 ms message last went out at the first tick at or after the last 10 ms grid point
             grid_index = tick * 1_600_000 // 10_000_000
@@ -64,3 +64,13 @@ def test_frames_carry_the_scenario_values_and_defaults(outputs: tuple[str, ...])
             assert u["ac_torque_limit_nm"] == 6553.5  # no limit (null) goes out as the signal's maximum
     assert rx.counters.accepted == rx.counters.frames
     assert rx.timed_out == frozenset()
+
+
+def test_the_command_messages_start_staggered_one_frame_apart(outputs: tuple[str, ...]) -> None:
+    """No burst: the first send of each command message falls on its own frame, 0, 1, 2, ..."""
+    ecu, _rx = _setup(outputs, {"engine_speed_rpm": 1500.0})
+    first: dict[int, int] = {}
+    for tick in range(20):
+        for _role, msg in ecu.frames_due(tick, H):
+            first.setdefault(msg.arbitration_id, tick)
+    assert sorted(first.values()) == list(range(len(ecu.messages)))

@@ -44,6 +44,7 @@ from typing import TYPE_CHECKING, Any
 
 import can
 import cantools
+from cantools.database.conversion import IdentityConversion, LinearConversion
 
 from auxhil.bus.mapping import ROLES, MappingParams
 from auxhil.errors import CodecError, ConfigError
@@ -174,9 +175,39 @@ def encode_checked(message: Any, values: Mapping[str, float]) -> bytes:
     return data
 
 
+class Frame(can.Message):
+    """A frame auxhil sends: a :class:`can.Message` that deep-copies cheaply.
+
+    python-can's ``virtual`` bus deep-copies each frame once per receiver;
+    :meth:`can.Message.__deepcopy__` deep-copies its channel and data through
+    the generic ``copy.deepcopy`` machinery (6.2 us per frame).  This copy
+    builds the same plain :class:`can.Message` directly (1.5 us); everything
+    else is python-can's.
+    """
+
+    __slots__ = ()
+
+    def __deepcopy__(self, memo: dict[int, Any] | None) -> can.Message:
+        return can.Message(
+            timestamp=self.timestamp,
+            arbitration_id=self.arbitration_id,
+            is_extended_id=self.is_extended_id,
+            is_remote_frame=self.is_remote_frame,
+            is_error_frame=self.is_error_frame,
+            channel=self.channel,  # None, a str or an int on every interface auxhil opens: immutable
+            dlc=self.dlc,
+            data=bytearray(self.data),
+            is_fd=self.is_fd,
+            is_rx=self.is_rx,
+            bitrate_switch=self.bitrate_switch,
+            error_state_indicator=self.error_state_indicator,
+            check=False,
+        )
+
+
 def make_frame(message: Any, data: bytes, timestamp: float, channel: Any = None) -> can.Message:
-    """A python-can frame for a cantools message."""
-    return can.Message(
+    """A python-can frame for a cantools message (a :class:`Frame`)."""
+    return Frame(
         timestamp=timestamp,
         arbitration_id=message.frame_id,
         is_extended_id=bool(message.is_extended_frame),
@@ -185,6 +216,10 @@ def make_frame(message: Any, data: bytes, timestamp: float, channel: Any = None)
         channel=channel,
         check=False,
     )
+
+
+#: cantools conversions whose ``numeric_scaled_to_raw`` is ``round((v - offset) / scale)``
+_INLINE_CONVERSIONS = (LinearConversion, IdentityConversion)
 
 
 class FrameLayout:
@@ -220,9 +255,12 @@ class FrameLayout:
                 big, shift = True, total - (msb + length)
             if shift < 0 or (not big and shift + length > total):
                 self.fast = False
+            conv = sig.conversion
+            # plain linear scalings are inlined in pack (cantools' own formula); others call cantools
+            inline = type(conv) in _INLINE_CONVERSIONS and not conv.is_float
             fields.append(
                 (big, shift, (1 << length) - 1, (1 << (length - 1)) if sig.is_signed else 0, 1 << length,
-                 float(sig.scale), float(sig.offset), sig.conversion.numeric_scaled_to_raw)
+                 float(sig.scale), float(sig.offset), None if inline else conv.numeric_scaled_to_raw)
             )
         self.fields = fields
 
@@ -254,10 +292,10 @@ class FrameLayout:
             return data
         lit = 0
         big_int = 0
-        for (big, shift, mask, _, _, _, _, to_raw), v in zip(self.fields, values):
+        for (big, shift, mask, _, _, scale, offset, to_raw), v in zip(self.fields, values):
             if not isfinite(v):
                 raise ValueError(f"expected finite values, but got {v!r}")
-            raw = to_raw(v) & mask
+            raw = (round((v - offset) / scale) if to_raw is None else to_raw(v)) & mask
             if big:
                 big_int |= raw << shift
             else:
@@ -292,6 +330,10 @@ class CycleGrid:
 
     def reset(self) -> None:
         self.next_index = 0
+
+    def next_tick(self, frame_ns: int) -> int:
+        """The first tick at which :meth:`due` can be true again."""
+        return self.phase_ticks + -(-(self.next_index * self.cycle_ns) // frame_ns)
 
 
 def frame_ns_of(frame_s: float) -> int:
@@ -390,13 +432,17 @@ class _TxSlot:
 class TxMessage:
     """One cyclic message a side sends: static values, slots, alive counter, cycle grid."""
 
-    __slots__ = ("alive", "alive_pos", "base", "grid", "kind", "layout", "message", "role", "slots", "static")
+    __slots__ = (
+        "alive", "alive_pos", "base", "grid", "kind", "layout", "message", "next_tick", "role", "slots", "static",
+    )
 
     def __init__(self, message: Any, role: str, alive: str | None, kind: str, phase_ticks: int = 0) -> None:
         self.message = message
         self.role = role
         self.kind = kind
         self.grid = CycleGrid((message.cycle_time or 0) / 1000.0, phase_ticks)
+        #: the grid is not due before this tick (kept by :meth:`Codec.frames_due`)
+        self.next_tick = 0
         names = [sig.name for sig in message.signals]
         self.layout = FrameLayout(message, names)
         self.alive = AliveCounter(alive, message.get_signal_by_name(alive)) if alive else None
@@ -533,6 +579,8 @@ class Codec:
         self._t0: float | None = None
         self._frame_ns = 0
         self._frame_s = -1.0
+        #: no simulator message is due before this tick (one compare on most ticks)
+        self._next_due_tick = 0
         self._next_log = 0.0
         self._next_summary = _LOG_EVERY_S
         self._dirty = True
@@ -808,8 +856,16 @@ class Codec:
                 slot.value = v
                 slot.has_value = True
             rx.fresh_s = now_s
-            self._dirty = True
             c.accepted += 1
+            if not self._dirty:
+                # the common case, inputs that have not timed out: their new values go straight into
+                # the cached result (the cached earliest expiry stays valid: it can only move later)
+                cache = self._cache
+                for slot in rx.slots:
+                    if slot.timed_out:
+                        self._dirty = True  # back from a timeout: flags and fallbacks change
+                        break
+                    cache[slot.name] = slot.value
         except Exception:  # the receive path must never stop the loop
             c.decode_errors += 1
             self._diag_flags |= DIAG_MALFORMED
@@ -904,11 +960,24 @@ class Codec:
         if frame_s != self._frame_s:
             self._frame_s = frame_s
             self._frame_ns = frame_ns_of(frame_s)
+            self._rescan()
+        if tick < self._next_due_tick:
+            return []
         frame_ns = self._frame_ns
         ts = tick * frame_s if timestamp is None else timestamp
         out: list[tuple[str, can.Message]] = []
+        next_due = tick + 1_000_000_000
         for tx in self._tx:
-            if not tx.grid.due(tick, frame_ns):
+            nt = tx.next_tick
+            if nt <= tick:
+                grid = tx.grid
+                due = grid.due(tick, frame_ns)
+                nt = tx.next_tick = grid.next_tick(frame_ns)
+            else:
+                due = False
+            if nt < next_due:  # noqa: PLR1730 - a compare is cheaper than min() per message
+                next_due = nt
+            if not due:
                 continue
             if tx.kind == "outputs":
                 values = self._output_values(tx, outputs)
@@ -923,7 +992,29 @@ class Codec:
                 continue
             out.append((tx.role, make_frame(tx.message, data, ts)))
             self.counters.sent += 1
+        self._next_due_tick = next_due
         return out
+
+    def rehearse(self, outputs: Mapping[str, float]) -> None:
+        """Encode the next output message due from ``outputs`` and keep nothing.
+
+        No counter, alive counter, schedule or last value changes: this only
+        brings the send path's code and data into the CPU caches (the loop's
+        warm-up, ``runtime.warmup_s``).
+        """
+        txs = [tx for tx in self._tx if tx.kind == "outputs"]
+        if not txs:
+            return
+        tx = min(txs, key=_next_tick_of)
+        values = tx.base.copy()
+        for slot in tx.slots:
+            v = outputs.get(slot.output, math.nan) / slot.factor
+            values[slot.pos] = min(max(v, slot.lo), slot.hi) if isfinite(v) else slot.last
+        try:
+            data = tx.layout.pack(values)
+        except (ValueError, OverflowError, TypeError):
+            return
+        make_frame(tx.message, data, 0.0)
 
     def _output_values(self, tx: TxMessage, outputs: Mapping[str, float]) -> list[float]:
         values = tx.base.copy()
@@ -984,6 +1075,13 @@ class Codec:
         """Start every send schedule again at tick 0 (alive counters keep counting)."""
         for tx in self._tx:
             tx.grid.reset()
+        self._rescan()
+
+    def _rescan(self) -> None:
+        """Check every grid again at the next tick (after a reset or a new frame length)."""
+        for tx in self._tx:
+            tx.next_tick = 0
+        self._next_due_tick = 0
 
     def log_summary(self) -> str:
         """One line of the receive counters, for logs and exit summaries."""
@@ -994,6 +1092,10 @@ class Codec:
             f"decode errors {c.decode_errors}, stale alive {c.stale_alive}, clamped {c.clamped}, "
             f"non-finite outputs {c.non_finite_outputs}, sent {c.sent}"
         )
+
+
+def _next_tick_of(tx: TxMessage) -> int:
+    return tx.next_tick
 
 
 def base_dir_of(source: str) -> Path:

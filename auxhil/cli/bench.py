@@ -9,10 +9,12 @@ overruns, the resident memory of the running daemon and, where the
 alternator module offers it, the cost of its high-resolution (mil) model at
 the 0.16 ms substep per 1.6 ms frame.
 
-``frame_compute_us`` is measured in the real-time loop (sleeping until each
-deadline).  ``frame_compute_hot_us`` runs the same frame back to back
-without sleeping: the difference is the wake-up penalty of the platform
-(cold caches, idle vCPU), which ``runtime.spin_s`` trades against CPU time.
+``frame_compute_us`` is measured in the real-time loop (sleeping until
+each deadline, with the configured warm-up ``runtime.warmup_s`` before it).
+``frame_compute_hot_us`` runs the same frame back to back without sleeping:
+the difference is the wake-up penalty of the platform (cold caches, idle
+vCPU), which ``runtime.warmup_s`` and ``runtime.spin_s`` trade against CPU
+time.  ``warm_late`` counts the warm-ups that ran into their deadline.
 
 ``--json`` prints one JSON object; without it, a few lines for humans.
 """
@@ -64,14 +66,18 @@ def _alternator_mil_cost(frame_s: float) -> dict[str, Any] | None:
     return out
 
 
-class _HotClock:
-    """Monotonic time without sleeping: frames run back to back on a hot CPU."""
+def _hot_clock() -> Any:
+    """A monotonic clock that never sleeps: frames run back to back on a hot CPU."""
+    from auxhil.runtime.clock import Clock
 
-    def __init__(self) -> None:
-        self.now = time.monotonic
+    class HotClock(Clock):
+        def now(self) -> float:
+            return time.monotonic()
 
-    def sleep_until(self, deadline: float) -> None:
-        return None
+        def sleep_until(self, deadline: float) -> None:
+            return None
+
+    return HotClock()
 
 
 def _hot_compute(config: Any, scenario: Any, frames: int) -> dict[str, float]:
@@ -82,8 +88,9 @@ def _hot_compute(config: Any, scenario: Any, frames: int) -> dict[str, float]:
     from auxhil.runtime.daemon import Daemon
     from auxhil.runtime.notify import Notifier
 
-    clock: Clock = _HotClock()  # type: ignore[assignment]
+    clock: Clock = _hot_clock()
     daemon = Daemon(config, ecu=scenario, clock=clock, notifier=Notifier({}))
+    daemon.loop.warm = None  # back to back: nothing to warm
     frozen = gc.isenabled()
     try:
         daemon.start()
@@ -143,6 +150,8 @@ def measure(seconds: float, overrides: dict[str, Any] | None = None, mil: bool =
         "p99_share_of_budget": round(s.compute_p99_us / s.budget_us, 4),
         "lateness_us": {"mean": round(s.lateness_mean_us, 1), "max": round(s.lateness_max_us, 1)},
         "frames": s.frames,
+        "warmup_s": config.runtime.warmup_s,
+        "warm_late": s.warm_late,
         "overruns": s.overruns,
         "skipped": s.skipped,
         "seconds": round(wall, 3),

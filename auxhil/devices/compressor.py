@@ -65,8 +65,49 @@ if TYPE_CHECKING:
 
 TWO_PI = 2.0 * math.pi
 PI = math.pi
+#: ``tuple.__new__``: builds a NamedTuple state without its generated ``__new__`` (a Python call)
+_new_tuple = tuple.__new__
 #: longest angle one kernel pass sweeps, rad (< pi: at most one dead centre per pass)
 _MAX_SWEEP_RAD = 3.0
+#: a stretch whose valve opens within this relative volume of its start starts with the valve
+#: open (the trapped mass is on its valve limit to rounding; the polytrope between is ~1e-24 J)
+_OPEN_LO = 1.0 - 1e-12
+_OPEN_HI = 1.0 + 1e-12
+
+
+class _QuadPoint(NamedTuple):
+    """A Gauss point of the hil friction average at a sweep of dtheta."""
+
+    #: angle from the start of the sweep, rad
+    ang: float
+    #: cos(ang), -
+    c: float
+    #: sin(ang), -
+    s: float
+    #: weight (the weights sum to 1), -
+    weight: float
+    #: w A_p (p_l - p_cc), N
+    ql: float
+    #: w A_p (p_r - p_cc), N
+    qr: float
+    #: w A_p C, so that the force of a shut cylinder is qc (V/m)^-gamma - qcc, N (m^3/kg)^gamma
+    qc: float
+    #: w A_p p_cc, N
+    qcc: float
+
+
+class _FrameConstants(NamedTuple):
+    """What a hil mean sweep over dtheta needs that depends on dtheta alone."""
+
+    #: cos(dtheta), -
+    cd: float
+    #: sin(dtheta), -
+    sd: float
+    #: the friction's Gauss points
+    quad: tuple[_QuadPoint, ...]
+    #: real and imaginary part of the mean of exp(2 j u) over u in [0, dtheta], -
+    e_re: float
+    e_im: float
 
 
 @dataclass(frozen=True)
@@ -284,13 +325,40 @@ class Compressor(DeviceModel):
         self.v_r = (self.C / self.p_r) ** (1.0 / self.gamma)
         #: technical work per kg along the polytrope from p_l to p_r, J/kg (int v dp)
         self.w_t = _technical_work(self.C, self.gamma, self.p_l, self.p_r)
-        # sum over cylinders of exp(-2 j phi_i): the inertia torque's second harmonic
-        self._s2 = complex(sum(complex(math.cos(2 * f), -math.sin(2 * f)) for f in self.phases))
+        # sum over cylinders of exp(-2 j phi_i): the inertia torque's second harmonic; it is
+        # real and exactly n for n = 1, 2 and vanishes for n >= 3 equally spaced pistons
+        self._s2 = float(self.n) if self.n <= 2 else 0.0
         xg, wg = np.polynomial.legendre.leggauss(p.hil_friction_points)
         self._quad = tuple(zip((0.5 * (xg + 1.0)).tolist(), (0.5 * wg).tolist()))
         self._duty: list[float] = [float(d) for d in p.duty_points]
         self._stroke: list[float] = [float(v) for v in p.stroke_points]
         self._omg = 1.0 - self.gamma
+        # constants of the kernels, hoisted out of the per-frame code
+        self._ar = self.area_m2 * self.r  #: A_p r, m^3 (k = A_p r tan(alpha))
+        self._vc = p.clearance_volume_m3
+        self._fixed_tdc = p.pivot == "fixed_tdc"
+        self._v_off_centre = p.clearance_volume_m3 + self.area_m2 * self.r * self.tan_max
+        self._mu_r = p.friction_coefficient * self.r
+        #: everything :meth:`_sweep_mean` reads, one tuple (one unpacking instead of ~20 attribute look-ups)
+        self._hil = (
+            self.C, -self.gamma, self._omg, abs(self._omg) > 1e-9, self.v_l, self.v_r, self.p_l, self.p_r, self.p_cc,
+            self.v_r / self.v_l, self.v_l / self.v_r, self.r, self.area_m2, self._vc, self._ar, self._fixed_tdc,
+            self._v_off_centre, p.piston_mass_kg, self._mu_r, self.phases, self._s2, self.n,
+        )
+        A = self.area_m2
+        #: per Gauss point: position xi in [0, 1] of the sweep, weight and the weighted
+        #: pressure forces of _QuadPoint (ql, qr, qc, qcc)
+        self._quad_consts = tuple(
+            (xi, wq, wq * A * (self.p_l - self.p_cc), wq * A * (self.p_r - self.p_cc),
+             wq * A * self.C, wq * A * self.p_cc)
+            for xi, wq in self._quad
+        )
+        #: (dtheta, constants of a mean sweep over dtheta): the last frame's, the next one's at a steady speed
+        self._frame_cache: tuple[float, _FrameConstants] = (1.0, self._frame_constants(1.0))
+        #: (h, share of the way the swash angle goes to its command in h)
+        self._decay_cache: tuple[float, float] = (math.nan, math.nan)
+        #: (ac_duty, stroke_of_duty(ac_duty)): the duty changes only with a new command frame
+        self._duty_cache: tuple[float, float] = (math.nan, math.nan)
         #: the internal controller's 100 %: fluid power at full stroke and the reference speed, W
         self.max_fluid_power_w = self.fluid_power_w(
             self.alpha_of_stroke(1.0), p.control_reference_speed_rpm * RPM_TO_RAD_S
@@ -389,6 +457,9 @@ class Compressor(DeviceModel):
         self._stroke_grid: list[float] = strokes.tolist()
         self._table_speeds: list[float] = speeds.tolist()
         self._table_rows: list[list[float]] = table.tolist()
+        #: the largest mean torque of the table (full stroke, fastest speed row), Nm: a limit at or above
+        #: it never bounds the stroke (the rows are non-decreasing in stroke, the fast path per frame)
+        self._table_max_nm = float(table.max())
 
     def mean_torque_nm(self, stroke: float, shaft_speed: float) -> float:
         """Steady mean shaft torque (gas + friction) at a stroke share and shaft speed, Nm (the table)."""
@@ -406,7 +477,7 @@ class Compressor(DeviceModel):
 
     def stroke_limit(self, torque_limit_nm: float, shaft_speed: float) -> float:
         """Largest stroke share whose steady mean torque stays at or under the limit, 0..1."""
-        if not torque_limit_nm < math.inf:
+        if not torque_limit_nm < self._table_max_nm:
             return 1.0
         row = self._table_row(shaft_speed)
         if torque_limit_nm >= row[-1]:
@@ -445,21 +516,24 @@ class Compressor(DeviceModel):
         left through the discharge valves, kg.  ``w``, ``wdot``: shaft speed and
         acceleration (piston inertia and friction direction).
         """
-        if average and dtheta > _MAX_SWEEP_RAD:
+        if not (average and dtheta > 1e-12):
+            return self._sweep_instant(theta, dtheta, mass, alpha, w, wdot)
+        if dtheta > _MAX_SWEEP_RAD:
             n = math.ceil(dtheta / _MAX_SWEEP_RAD)
             d = dtheta / n
             total_t = 0.0
             total_d = 0.0
             for i in range(n):
-                mass, t_i, d_i = self._sweep(theta + i * d, d, mass, alpha, w, wdot, True)
+                mass, t_i, d_i = self._sweep_mean(theta + i * d, d, mass, alpha, w, wdot)
                 total_t += t_i
                 total_d += d_i
             return mass, total_t / n, total_d
-        return self._sweep(theta, dtheta, mass, alpha, w, wdot, average)
+        return self._sweep_mean(theta, dtheta, mass, alpha, w, wdot)
 
-    def _sweep(
-        self, theta: float, dtheta: float, mass: tuple[float, ...], alpha: float, w: float, wdot: float, average: bool
+    def _sweep_instant(
+        self, theta: float, dtheta: float, mass: tuple[float, ...], alpha: float, w: float, wdot: float
     ) -> tuple[tuple[float, ...], float, float]:
+        """:meth:`sweep` publishing the instantaneous torque at ``theta`` (mil, and a shaft at rest)."""
         cos = math.cos
         sin = math.sin
         C = self.C
@@ -479,14 +553,10 @@ class Compressor(DeviceModel):
         fr = mu * self.r / math.cos(alpha)
         mp_rt = self.params.piston_mass_kg * rt
         w2 = w * w
-        avg = average and dtheta > 1e-12
         new_mass = []
-        work = 0.0  # sum of int p dV over the sweep, J
-        back = 0.0  # sum of p_cc dV, J
         torque_inst = 0.0
         fric = 0.0
         discharged = 0.0
-        quad = self._quad
         for phi, m in zip(self.phases, mass):
             psi = theta - phi
             ca = cos(psi)
@@ -497,63 +567,247 @@ class Compressor(DeviceModel):
                 m = lo
             elif m > hi:
                 m = hi
-            if not avg:
-                sa = sin(psi)
-                p_a = C * (va / m) ** (-g)
-                if p_a > p_r:
-                    p_a = p_r
-                elif p_a < p_l:
-                    p_a = p_l
-                q = A * (p_a - p_cc) + mp_rt * (w2 * ca + wdot * sa)
-                torque_inst += q * rt * sa
-                fric += abs(q)
+            sa = sin(psi)
+            p_a = C * (va / m) ** (-g)
+            if p_a > p_r:
+                p_a = p_r
+            elif p_a < p_l:
+                p_a = p_l
+            q = A * (p_a - p_cc) + mp_rt * (w2 * ca + wdot * sa)
+            torque_inst += q * rt * sa
+            fric += abs(q)
             pm = psi % TWO_PI
             comp = pm < PI
             dist = PI - (pm if comp else pm - PI)  # angle to the next dead centre, (0, pi]
             if dtheta > dist:
                 vx = v_off - k if comp else v_off + k
-                m1, w1, d1 = self._stretch(m, va, vx, comp, C, g, omg, v_l, v_r, p_l, p_r)
+                m1, _, d1 = self._stretch(m, va, vx, comp, C, g, omg, v_l, v_r, p_l, p_r)
                 vb = v_off + k * cos(psi + dtheta)
-                m2, w2_, d2 = self._stretch(m1, vx, vb, not comp, C, g, omg, v_l, v_r, p_l, p_r)
-                work += w1 + w2_
+                m2, _, d2 = self._stretch(m1, vx, vb, not comp, C, g, omg, v_l, v_r, p_l, p_r)
                 discharged += d1 + d2
             else:
-                m1 = m
                 vb = v_off + k * cos(psi + dtheta)
-                m2, w1, d1 = self._stretch(m, va, vb, comp, C, g, omg, v_l, v_r, p_l, p_r)
-                work += w1
+                m2, _, d1 = self._stretch(m, va, vb, comp, C, g, omg, v_l, v_r, p_l, p_r)
                 discharged += d1
-            back += p_cc * (vb - va)
             new_mass.append(m2)
-            if avg and fr > 0.0:
-                for xi, wq in quad:
-                    ang = xi * dtheta
-                    psq = psi + ang
-                    cq = cos(psq)
-                    vq = v_off + k * cq
-                    mq = m if ang <= dist else m1
-                    lo = vq / v_l
-                    hi = vq / v_r
-                    if mq < lo:
-                        mq = lo
-                    elif mq > hi:
-                        mq = hi
-                    pq = C * (vq / mq) ** (-g)
-                    if pq > p_r:
-                        pq = p_r
-                    elif pq < p_l:
-                        pq = p_l
-                    fric += wq * abs(A * (pq - p_cc) + mp_rt * (w2 * cq + wdot * sin(psq)))
-        if avg:
-            # inertia: T = m_p r^2 tan^2(a) sum(w^2 sin psi cos psi + wdot sin^2 psi), averaged in closed form
-            z = complex(cos(2 * theta), sin(2 * theta)) * self._s2
-            e = complex(cos(2 * dtheta) - 1.0, sin(2 * dtheta)) / complex(0.0, 2 * dtheta)
-            s2avg = z * e  # mean over the sweep of sum exp(2 j psi_i)
-            inertia = mp_rt * rt * (0.5 * w2 * s2avg.imag + wdot * (0.5 * self.n - 0.5 * s2avg.real))
-            torque = (back - work) / dtheta + inertia + fr * fric
+        return tuple(new_mass), torque_inst + fr * fric, discharged
+
+    def _frame_constants(self, dtheta: float) -> _FrameConstants:
+        """What a mean sweep over ``dtheta`` needs that depends on ``dtheta`` alone.
+
+        Built again whenever the shaft speed changes, i.e. nearly every frame of a
+        varying engine speed: kept to 2 + 2 K libm calls (K Gauss points) and no
+        Python-level constructors.
+        """
+        cd = math.cos(dtheta)
+        sd = math.sin(dtheta)
+        cos = math.cos
+        sin = math.sin
+        points = []
+        for xi, wq, ql, qr, qc, qcc in self._quad_consts:
+            ang = xi * dtheta
+            points.append(_new_tuple(_QuadPoint, (ang, cos(ang), sin(ang), wq, ql, qr, qc, qcc)))
+        # mean over the sweep of exp(2 j u), u in [0, dtheta]: (exp(2 j dtheta) - 1) / (2 j dtheta)
+        # = (sin(2 dtheta) + j (1 - cos(2 dtheta))) / (2 dtheta) = (sin cos + j sin^2)(dtheta) / dtheta
+        return _new_tuple(_FrameConstants, (cd, sd, tuple(points), sd * cd / dtheta, sd * sd / dtheta))
+
+    def _sweep_mean(
+        self, theta: float, dtheta: float, mass: tuple[float, ...], alpha: float, w: float, wdot: float
+    ) -> tuple[tuple[float, ...], float, float]:
+        """:meth:`sweep` averaging the torque over ``dtheta`` in ``(1e-12, _MAX_SWEEP_RAD]`` (hil).
+
+        The hot path of the real-time frame, hence written out by hand; the
+        physics is that of :meth:`_stretch` and :meth:`_sweep_instant`:
+
+        * gas work in closed form per stretch of monotonic volume, cut at the
+          dead centre (at most one per pass) and at the valve opening;
+        * a stretch that starts with its valve open (pressure on p_l or p_r)
+          is the valve pressure all along: no polytrope to evaluate;
+        * at a Gauss point the pressure is the valve's beyond the volume at which
+          that valve opens, else the polytrope of the trapped mass (the same as
+          clipping the mass to ``[V / v_l, V / v_r]``);
+        * the volumes at ``psi + dtheta`` and at the friction's Gauss points
+          come from ``cos``/``sin(psi)`` by the angle-sum identity, the
+          offsets' cos/sin cached per ``dtheta`` (one entry: a steady speed
+          reuses it every frame);
+        * the inertia torque averaged in closed form with real trigonometry;
+        * ``sum p_cc dV`` over a sweep is ``p_cc k sum (cos(psi_i + dtheta) -
+          cos psi_i)``, exactly zero for ``n >= 2`` equally spaced pistons.
+        """
+        cos = math.cos
+        sin = math.sin
+        log = math.log
+        expm1 = math.expm1
+        (C, ng, omg, polytropic, v_l, v_r, p_l, p_r, p_cc, r_rl, r_lr,
+         r, A, vc, ar, fixed_tdc, v_off_centre, m_p, mu_r, phases, s2, n) = self._hil
+        cached = self._frame_cache
+        if cached[0] != dtheta:
+            cached = (dtheta, self._frame_constants(dtheta))
+            self._frame_cache = cached
+        cd, sd, quad, e_re, e_im = cached[1]
+        tan_a = math.tan(alpha)
+        rt = r * tan_a
+        k = A * rt
+        v_off = vc + ar * tan_a if fixed_tdc else v_off_centre
+        kcd = k * cd
+        ksd = k * sd
+        mp_rt = m_p * rt
+        w2 = w * w
+        fr = mu_r / cos(alpha) if w > 0.0 else 0.0
+        # the friction's Gauss points psi + ang, with c, s = cos, sin(ang):
+        #   V = v_off + cos(psi) k c - sin(psi) k s and the inertia force (weighted)
+        #   wq m_p r tan(a) (w^2 cos(psi + ang) + w' sin(psi + ang)) = cos(psi) al + sin(psi) be
+        pts: list[tuple[float, ...]] = []
+        if fr > 0.0:
+            a = mp_rt * w2
+            b = mp_rt * wdot
+            for ang, c, s, wq, ql, qr, qc, qcc in quad:
+                pts.append((ang, k * c, k * s, wq * (a * c + b * s), wq * (b * c - a * s), ql, qr, qc, qcc))
+        cross_c = PI - dtheta  # a compressing cylinder past this phase reaches the top dead centre
+        cross_e = TWO_PI - dtheta  # an expanding one past this phase the bottom dead centre
+        new_mass: list[float] = []
+        append = new_mass.append
+        work = 0.0  # sum of int p dV over the sweep, J
+        fric = 0.0  # sum of the weighted |Q| at the Gauss points, N
+        discharged = 0.0
+        for phi, m in zip(phases, mass):
+            psi = theta - phi
+            ca = cos(psi)
+            sa = sin(psi)
+            va = v_off + k * ca
+            vb = v_off + ca * kcd - sa * ksd  # v_off + k cos(psi + dtheta)
+            pm = psi % TWO_PI
+            if pm < PI:  # compression: the volume falls to the top dead centre at pm = pi
+                if pm > cross_c:  # reaches it inside the sweep: compression to vx, then re-expansion
+                    lo = va / v_l
+                    hi = va / v_r
+                    m = lo if m < lo else (hi if m > hi else m)
+                    dist = PI - pm  # angle to the dead centre
+                    vx = v_off - k
+                    vs1 = m * v_r  # discharge valve opens
+                    if vx < vs1:
+                        ve = vs1 if vs1 < va else va
+                        m1 = vx / v_r
+                        work += p_r * (vx - ve)
+                        discharged += m - m1
+                    else:
+                        ve = vx
+                        m1 = m
+                    vs2 = m1 * v_l  # suction valve opens
+                    if vb > vs2:
+                        ve2 = vs2 if vs2 > vx else vx
+                        m2 = vb / v_l
+                        work += p_l * (vb - ve2)
+                    else:
+                        ve2 = vb
+                        m2 = m1
+                else:
+                    vsw = m * v_r  # volume at which the discharge valve opens
+                    if vsw >= va * _OPEN_LO:  # open from the start (m on its limit V / v_r): p = p_r all along
+                        m2 = vb / v_r
+                        work += p_r * (vb - va)
+                        hi = va / v_r
+                        discharged += (m if m < hi else hi) - m2
+                        for _, _, _, al, be, _, qr, _, _ in pts:
+                            fric += abs(qr + ca * al + sa * be)
+                        append(m2)
+                        continue
+                    if vsw < va * r_rl:  # less than the suction limit V / v_l: up to it
+                        m = va / v_l
+                        vsw = m * v_r
+                    if vb < vsw:  # the discharge valve opens inside the sweep
+                        x = log(vsw / va)
+                        m2 = vb / v_r
+                        work += p_r * (vb - vsw)
+                        discharged += m - m2
+                    else:
+                        x = log(vb / va)
+                        m2 = m
+                    work += C * (va / m) ** ng * va * (expm1(omg * x) / omg if polytropic else x)
+                    for _, kc, ks, al, be, _, qr, qc, qcc in pts:
+                        vq = v_off + ca * kc - sa * ks
+                        fq = qr if vq <= vsw else qc * (vq / m) ** ng - qcc
+                        fric += abs(fq + ca * al + sa * be)
+                    append(m2)
+                    continue
+            elif pm > cross_e:  # expansion reaching the bottom dead centre: suction to vx, then compression
+                lo = va / v_l
+                hi = va / v_r
+                m = lo if m < lo else (hi if m > hi else m)
+                dist = PI - (pm - PI)
+                vx = v_off + k
+                vs1 = m * v_l  # suction valve opens
+                if vx > vs1:
+                    ve = vs1 if vs1 > va else va
+                    m1 = vx / v_l
+                    work += p_l * (vx - ve)
+                else:
+                    ve = vx
+                    m1 = m
+                vs2 = m1 * v_r  # discharge valve opens
+                if vb < vs2:
+                    ve2 = vs2 if vs2 < vx else vx
+                    m2 = vb / v_r
+                    work += p_r * (vb - ve2)
+                    discharged += m1 - m2
+                else:
+                    ve2 = vb
+                    m2 = m1
+            else:  # expansion
+                vsw = m * v_l  # volume at which the suction valve opens
+                if vsw <= va * _OPEN_HI:  # open from the start (m on its limit V / v_l): p = p_l all along
+                    work += p_l * (vb - va)
+                    for _, _, _, al, be, ql, _, _, _ in pts:
+                        fric += abs(ql + ca * al + sa * be)
+                    append(vb / v_l)
+                    continue
+                if vsw > va * r_lr:  # more than the discharge limit V / v_r: down to it
+                    m = va / v_r
+                    vsw = m * v_l
+                if vb > vsw:  # the suction valve opens inside the sweep
+                    x = log(vsw / va)
+                    m2 = vb / v_l
+                    work += p_l * (vb - vsw)
+                else:
+                    x = log(vb / va)
+                    m2 = m
+                work += C * (va / m) ** ng * va * (expm1(omg * x) / omg if polytropic else x)
+                for _, kc, ks, al, be, ql, _, qc, qcc in pts:
+                    vq = v_off + ca * kc - sa * ks
+                    fq = ql if vq >= vsw else qc * (vq / m) ** ng - qcc
+                    fric += abs(fq + ca * al + sa * be)
+                append(m2)
+                continue
+            # a dead centre vx inside the sweep (both cases above): the polytropes of the two
+            # stretches va -> ve (mass m) and vx -> ve2 (mass m1), the Gauss points on either side
+            if ve != va:
+                x = log(ve / va)
+                work += C * (va / m) ** ng * va * (expm1(omg * x) / omg if polytropic else x)
+            if ve2 != vx:
+                x = log(ve2 / vx)
+                work += C * (vx / m1) ** ng * vx * (expm1(omg * x) / omg if polytropic else x)
+            for ang, kc, ks, al, be, ql, qr, qc, qcc in pts:
+                vq = v_off + ca * kc - sa * ks
+                mq = m if ang <= dist else m1
+                if vq >= mq * v_l:
+                    fq = ql
+                elif vq <= mq * v_r:
+                    fq = qr
+                else:
+                    fq = qc * (vq / mq) ** ng - qcc
+                fric += abs(fq + ca * al + sa * be)
+            append(m2)
+        # inertia: T = m_p r^2 tan^2(a) sum(w^2 sin psi cos psi + wdot sin^2 psi), averaged in closed form
+        if s2:  # mean over the sweep of sum exp(2 j psi_i) = s2 exp(2 j theta) (e_re + j e_im)
+            c2 = cos(2.0 * theta)
+            s2t = sin(2.0 * theta)
+            h_re = s2 * (c2 * e_re - s2t * e_im)
+            h_im = s2 * (c2 * e_im + s2t * e_re)
+            inertia = mp_rt * rt * (0.5 * w2 * h_im + wdot * (0.5 * n - 0.5 * h_re))
         else:
-            torque = torque_inst + fr * fric
-        return tuple(new_mass), torque, discharged
+            inertia = mp_rt * rt * (wdot * 0.5 * n)
+        back = p_cc * k * (cos(theta + dtheta) - cos(theta)) if n == 1 else 0.0
+        return tuple(new_mass), (back - work) / dtheta + inertia + fr * fric, discharged
 
     @staticmethod
     def _stretch(
@@ -606,18 +860,20 @@ class Compressor(DeviceModel):
         p = self.params
         w_p = u[SHAFT_SPEED]
         a_p = u[SHAFT_ACCEL]
+        theta, mass, alpha, w_shaft, clutch, was_locked, integ = x
         engage = u["ac_clutch"] >= 0.5
-        clutch = x.clutch + h / p.clutch_engage_s if engage else x.clutch - h / p.clutch_engage_s
+        clutch = clutch + h / p.clutch_engage_s if engage else clutch - h / p.clutch_engage_s
         clutch = 1.0 if clutch > 1.0 else (0.0 if clutch < 0.0 else clutch)
         t_cap = clutch * p.clutch_torque_capacity_nm
-        alpha = x.alpha_rad
-        locked = x.locked
-        w_s = w_p if locked else x.shaft_speed_rad_s
+        locked = was_locked
+        w_s = w_p if locked else w_shaft
         wdot = a_p if locked else 0.0
         dtheta = w_s * h
-        mass, t_load, discharged = self.sweep(
-            x.theta_rad, dtheta, x.mass_kg, alpha, w_s, wdot, self.fidelity == "hil"
-        )
+        hil = self.fidelity == "hil"
+        if hil and 1e-12 < dtheta <= _MAX_SWEEP_RAD:  # the real-time frame: straight to the kernel
+            mass, t_load, discharged = self._sweep_mean(theta, dtheta, mass, alpha, w_s, wdot)
+        else:
+            mass, t_load, discharged = self.sweep(theta, dtheta, mass, alpha, w_s, wdot, hil)
         # clutch: locked while the capacity carries the load, else slipping
         j_s = p.shaft_inertia_kg_m2
         t_pulley = 0.0
@@ -644,30 +900,46 @@ class Compressor(DeviceModel):
                 locked = True
                 w_next = w_p
             t_pulley = t_cl
+        # delivery at the present angle (mass_flow_kg_s written out)
+        tan_a = math.tan(alpha)
+        k = self._ar * tan_a
+        v_off = self._vc + k if self._fixed_tdc else self._v_off_centre
+        m_d = (v_off + k) / self.v_l - (v_off - k) / self.v_r  # delivered_mass_kg
+        mdot = self.n * (m_d if m_d > 0.0 else 0.0) * w_s / TWO_PI
         # stroke command
-        limit = self.stroke_limit(u["ac_torque_limit_nm"], w_s)
-        integ = x.integrator
+        t_lim = u["ac_torque_limit_nm"]
+        limit = self.stroke_limit(t_lim, w_s) if t_lim < math.inf else 1.0
         if p.control == "external":
-            cmd = self.stroke_of_duty(u["ac_duty"])
+            duty = u["ac_duty"]
+            cached = self._duty_cache
+            if cached[0] != duty:
+                cached = (duty, self.stroke_of_duty(duty))
+                self._duty_cache = cached
+            cmd = cached[1]
         else:
-            err = u["ac_cooling_demand"] - self.fluid_power_w(alpha, w_s) / self.max_fluid_power_w
-            if x.locked:
+            err = u["ac_cooling_demand"] - (self.p_r - self.p_l) * mdot * self.v_l / self.max_fluid_power_w
+            if was_locked:
                 integ += p.controller_ki_per_s * err * h
                 integ = max(0.0, min(limit, integ))
             cmd = max(0.0, p.controller_kp * err + integ)
-        cmd = min(cmd, limit, 1.0)
+        cmd = limit if cmd > limit else cmd  # min(cmd, limit, 1.0) without the builtin's call
+        cmd = 1.0 if cmd > 1.0 else cmd
         alpha_cmd = math.atan(cmd * self.tan_max)
-        alpha_next = alpha + self._decay(h) * (alpha_cmd - alpha)
-        theta_next = (x.theta_rad + dtheta) % TWO_PI
-        x_next = CompressorState(theta_next, mass, alpha_next, w_next, clutch, locked, integ)
-        mdot = self.mass_flow_kg_s(alpha, w_s)
+        decay = self._decay_cache
+        if decay[0] != h:
+            decay = (h, self._decay(h))
+            self._decay_cache = decay
+        alpha_next = alpha + decay[1] * (alpha_cmd - alpha)
+        theta_next = (theta + dtheta) % TWO_PI
+        # tuple.__new__: CompressorState(...) without the keyword handling of its generated __new__
+        x_next = _new_tuple(CompressorState, (theta_next, mass, alpha_next, w_next, clutch, locked, integ))
         y = {
             "ac_torque_nm": t_pulley,
             "ac_swash_angle_deg": math.degrees(alpha),
             "ac_mass_flow_kg_s": mdot,
             "ac_fluid_power_w": (self.p_r - self.p_l) * mdot * self.v_l,
             "ac_shaft_speed_rpm": w_s * RAD_S_TO_RPM,
-            "ac_stroke": math.tan(alpha) / self.tan_max,
+            "ac_stroke": tan_a / self.tan_max,
             "ac_stroke_command": cmd,
             "ac_discharge_flow_kg_s": discharged / h,
             "ac_indicated_power_w": mdot * self.w_t,

@@ -76,6 +76,8 @@ class Belt:
         self.reflected_inertia_kg_m2 = params.engine_inertia_kg_m2 + sum(
             r * r * j for r, j in zip(ratios, self.inertias)
         )
+        self._alpha_h = math.nan
+        self._alpha_value = math.nan
 
     def initial_state(self, engine_speed_rpm: float) -> BeltState:
         if self.params.mode == "torque":
@@ -94,8 +96,11 @@ class Belt:
         return w_in, self._alpha(h) * (w_in - x.crank_speed_rad_s) / h
 
     def _alpha(self, h: float) -> float:
-        # exact discretisation of the first-order filter: stable for any h
-        return 1.0 - math.exp(-h / self.params.speed_filter_s)
+        # exact discretisation of the first-order filter: stable for any h (cached: h rarely changes)
+        if h != self._alpha_h:
+            self._alpha_h = h
+            self._alpha_value = 1.0 - math.exp(-h / self.params.speed_filter_s)
+        return self._alpha_value
 
     def advance(
         self,

@@ -25,7 +25,8 @@ from auxhil.signals import INPUTS, OUTPUTS, RAD_S_TO_RPM
 LOG = logging.getLogger(__name__)
 
 #: a device's whole state is checked for finiteness every this many ticks
-#: (its outputs every tick): a non-finite state shows in the outputs long before
+#: (its outputs every tick): a non-finite state shows in the outputs long before.
+#: Device ``i`` is checked on its runs ``n`` with ``(n + i) mod STATE_CHECK_TICKS == 0``: one at a time
 STATE_CHECK_TICKS = 16
 
 
@@ -59,6 +60,11 @@ class Plant:
             tuple(d.inertia_kg_m2 for d in devices),
         )
         self.schedules = [MultiRate.for_model(d, h) for d in devices]
+        # per device, for the step loop: (device, schedule, speed ratio, J * ratio, torque output name)
+        self._loop = [
+            (d, sched, self.belt.ratios[i], self.belt.inertias[i] * self.belt.ratios[i], d.torque_output)
+            for i, (d, sched) in enumerate(zip(devices, self.schedules))
+        ]
         self.defaults = config.inputs.as_dict()
         self._limits = {name: (sig.minimum, sig.maximum) for name, sig in INPUTS.items()}
         self.counters = PlantCounters()
@@ -85,6 +91,8 @@ class Plant:
         self.held: list[Mapping[str, float]] = [dict(d.idle_outputs()) for d in self.devices]
         self.belt_state: BeltState = self.belt.initial_state(self.defaults["engine_speed_rpm"])
         self._belt_started = False
+        #: the completed inputs of the latest step (what :meth:`rehearse` runs on)
+        self._last_u: dict[str, float] | None = None
 
     @property
     def time_s(self) -> float:
@@ -135,40 +143,73 @@ class Plant:
         out: dict[str, float] = {"time_s": t, "engine_speed_rpm": w_crank * RAD_S_TO_RPM}
         own_torques: list[float] = []
         crank_load = 0.0
-        self.counters.faulted_now.clear()
+        faulted = self.counters.faulted_now
+        if faulted:
+            faulted.clear()
         # one input mapping for every device: models never mutate ``u``
-        check_state = tick % STATE_CHECK_TICKS == 0
-        for i, device in enumerate(self.devices):
-            sched = self.schedules[i]
-            ratio = self.belt.ratios[i]
+        states = self.states
+        held = self.held
+        for i, (device, sched, ratio, j_ratio, torque_name) in enumerate(self._loop):
             if tick % sched.divider == 0:
                 u[SHAFT_SPEED] = ratio * w_crank
                 u[SHAFT_ACCEL] = ratio * a_crank
-                x = self.states[i]
+                x = states[i]
                 if sched.substeps == 1:
                     x, y = device.step(t, h * sched.divider, x, u)
                 else:
                     hs = sched.step_of(h)
                     for ts in sched.substep_times(tick, h):
                         x, y = device.step(ts, hs, x, u)
+                check_state = (tick // sched.divider + i) % STATE_CHECK_TICKS == 0
                 if _finite_outputs(y) and (not check_state or is_finite_state(x)):
-                    self.states[i] = x
-                    self.held[i] = y
+                    states[i] = x
+                    held[i] = y
                 else:
                     self._fault(i)
-            y = self.held[i]
-            own = y[device.torque_output]
+            y = held[i]
+            own = y[torque_name]
             own_torques.append(own)
-            inertial = self.belt.inertial_torque(i, a_crank)
+            total = own + j_ratio * a_crank  # own torque + the rotor's inertial torque J r a_crank
             out.update(y)
-            out[device.torque_output] = own + inertial
-            crank_load += ratio * (own + inertial)
+            out[torque_name] = total
+            crank_load += ratio * total
         out["crank_load_torque_nm"] = crank_load
         self.belt_state = self.belt.advance(
             self.belt_state, h, u["engine_speed_rpm"], u["engine_torque_nm"], tuple(own_torques)
         )
         self.tick = tick + 1
+        self._last_u = u
         return out
+
+    def rehearse(self) -> None:
+        """Run the next step's device code on the current states and keep nothing.
+
+        The models are pure, so this changes no state, counter or output; it
+        only brings their code and data into the CPU caches.  The daemon calls
+        it shortly before a deadline (``runtime.warmup_s``) so that the real
+        step does not pay the wake-up penalty of a long sleep (on a VM the
+        same step runs 2-3 times slower straight after sleeping).  It uses the
+        inputs of the previous step; before the first step it does nothing.
+        """
+        u = self._last_u
+        if u is None:
+            return
+        h = self.h
+        tick = self.tick
+        t = tick * h
+        w_crank, a_crank = self.belt.crank(self.belt_state, h, u["engine_speed_rpm"])
+        u = u.copy()
+        for i, device in enumerate(self.devices):
+            sched = self.schedules[i]
+            if tick % sched.divider:
+                continue
+            ratio = self.belt.ratios[i]
+            u[SHAFT_SPEED] = ratio * w_crank
+            u[SHAFT_ACCEL] = ratio * a_crank
+            try:
+                device.step(t, h * sched.divider if sched.substeps == 1 else sched.step_of(h), self.states[i], u)
+            except (ArithmeticError, ValueError):  # the real step meets it again and guards it
+                continue
 
     def _fault(self, i: int) -> None:
         device = self.devices[i]

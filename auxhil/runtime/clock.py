@@ -10,7 +10,8 @@ wake-up) is simply repeated until the deadline is reached.
   C library has it (Linux); elsewhere it falls back to ``time.sleep`` of the
   remaining time, recomputed from the absolute deadline on every wake-up.
   An optional spin (``spin_s``) sleeps until shortly before the deadline and
-  busy-waits the rest, trading CPU for less wake-up jitter.
+  busy-waits the rest, trading CPU for less wake-up jitter;
+  :meth:`Clock.spin_until` busy-waits all the way (after the loop's warm-up).
 * :class:`FakeClock` is for tests: time moves only through
   :meth:`FakeClock.sleep_until` and :meth:`FakeClock.advance`.
 """
@@ -38,6 +39,10 @@ class _Timespec(ctypes.Structure):
 class Clock(ABC):
     """A monotonic time source with an absolute-deadline sleep."""
 
+    #: True when time passes by itself while the process waits (a real clock): only then can
+    #: a warm-up before the deadline (``runtime.warmup_s``) help
+    wall_clock: bool = True
+
     @abstractmethod
     def now(self) -> float:
         """Monotonic time, s (arbitrary origin, never goes back)."""
@@ -45,6 +50,10 @@ class Clock(ABC):
     @abstractmethod
     def sleep_until(self, deadline: float) -> None:
         """Return at or after the absolute time ``deadline`` (at once if it has passed)."""
+
+    def spin_until(self, deadline: float) -> None:
+        """Like :meth:`sleep_until`, but without giving up the CPU where the clock can (busy-wait)."""
+        self.sleep_until(deadline)
 
 
 def _load_clock_nanosleep() -> ctypes._CFuncPtr | None:  # type: ignore[name-defined]
@@ -107,8 +116,16 @@ class MonotonicClock(Clock):
             pass
 
 
+    def spin_until(self, deadline: float) -> None:
+        now = self._now
+        while now() < deadline:
+            pass
+
+
 class FakeClock(Clock):
     """A clock for tests: time advances only through :meth:`sleep_until` and :meth:`advance`."""
+
+    wall_clock = False
 
     def __init__(self, start: float = 0.0) -> None:
         self._t = float(start)

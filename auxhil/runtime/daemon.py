@@ -254,6 +254,8 @@ class Daemon:
             policy=rt.overrun_policy,
             housekeeping=self._housekeeping,
             prepare=self._ecu_send if self.ecu is not None else None,
+            warm=self._warm if self.clock.wall_clock else None,  # simulated time: nothing to warm
+            warmup_s=rt.warmup_s,
             stats_interval_s=rt.stats_interval_s,
             name="auxhil",
         )
@@ -399,6 +401,24 @@ class Daemon:
             self.notifier.ready(f"serving {self.buses.params.interface} {self.buses.params.channel}")
         if self._end_tick is not None and frames >= self._end_tick:
             self.loop.request_stop()
+
+    def _warm(self, tick: int) -> None:
+        """``runtime.warmup_s`` before the deadline of ``tick``: the frame's code run ahead.
+
+        The frames that arrived so far are received (fed and recorded as the
+        frame itself would: the frame then reads what arrives until its
+        deadline, and the newest value of each input wins as always); the
+        plant step and an output message are rehearsed without keeping
+        anything.  Nothing the frame computes changes; its code and data are
+        in the CPU caches when it starts.
+        """
+        now = self.clock.now()
+        record = self._record
+        feed = self._feed
+        for port, role in self.buses.readers:
+            port.drain(feed, now, role, record)
+        self.plant.rehearse()
+        self.codec.rehearse(self.outputs)
 
     def _ecu_send(self, tick: int) -> None:
         """Right after the wake-up, before the frame: the built-in ECU's command frames for ``tick``.

@@ -4,7 +4,11 @@ Frame ``k`` starts at the absolute deadline ``start + k * frame_s`` (integer
 ``k``, never a sum of floats), so a late frame never shifts the grid and
 there is no drift over hours.  Per frame the loop
 
-1. sleeps until the deadline of frame ``k`` (:meth:`Clock.sleep_until`),
+1. sleeps until the deadline of frame ``k`` (:meth:`Clock.sleep_until`);
+   with a *warm-up* (``warm``, ``warmup_s``) it sleeps until ``warmup_s``
+   before the deadline, runs ``warm(k)`` (the frame's code on scratch
+   results, e.g. :meth:`auxhil.plant.plant.Plant.rehearse`, so that the frame
+   starts on warm caches) and busy-waits the rest (:meth:`Clock.spin_until`),
 2. calls ``step(k)``: the daemon's work (drain, decode, plant, encode, send,
    record); the time it takes is the frame's *compute time*,
 3. books the frame into :class:`FrameStats` (no allocation per frame: a
@@ -80,6 +84,8 @@ class StatsSnapshot:
     late_starts: int
     compute_overruns: int
     skipped: int
+    #: warm-ups that ran into their frame's deadline
+    warm_late: int = 0
 
     def as_dict(self) -> dict[str, float]:
         return {k: getattr(self, k) for k in self.__dataclass_fields__}
@@ -110,6 +116,8 @@ class FrameStats:
         self.late_starts = 0
         self.compute_overruns = 0
         self.skipped = 0
+        #: warm-ups that ended after their frame's deadline (``warmup_s`` too short for them)
+        self.warm_late = 0
 
     @property
     def overruns(self) -> int:
@@ -181,6 +189,7 @@ class FrameStats:
             late_starts=self.late_starts,
             compute_overruns=self.compute_overruns,
             skipped=self.skipped,
+            warm_late=self.warm_late,
         )
 
 
@@ -190,7 +199,9 @@ class FrameLoop:
     ``step`` does the frame's work; ``housekeeping(tick, now)`` (optional)
     runs after each frame outside the measured compute time; ``prepare(tick)``
     (optional) runs right after the wake-up, before the measured compute
-    (its time counts as start lateness), e.g. an in-process ECU's sends.  Stop with
+    (its time counts as start lateness), e.g. an in-process ECU's sends; ``warm(tick)``
+    (optional, with ``warmup_s`` > 0) runs ``warmup_s`` before each deadline,
+    outside the measured compute, the rest until the deadline is spun.  Stop with
     :meth:`request_stop` (safe from a signal handler), a ``max_frames``
     limit, or the ``stop`` overrun policy.
     """
@@ -204,6 +215,8 @@ class FrameLoop:
         policy: OverrunPolicy = "skip",
         housekeeping: Callable[[int, float], None] | None = None,
         prepare: Callable[[int], None] | None = None,
+        warm: Callable[[int], None] | None = None,
+        warmup_s: float = 0.0,
         stats_interval_s: float = 10.0,
         name: str = "loop",
     ) -> None:
@@ -211,8 +224,13 @@ class FrameLoop:
             raise ValueError(f"frame_s: expected a number > 0, but got {frame_s!r}")
         if policy not in OVERRUN_POLICIES:
             raise ValueError(f"policy: expected one of {OVERRUN_POLICIES}, but got {policy!r}")
+        if not (0.0 <= warmup_s < frame_s):
+            raise ValueError(f"warmup_s: expected a number in [0, frame_s), but got {warmup_s!r}")
         self.clock = clock
         self.frame_s = float(frame_s)
+        #: warm-up before each deadline: ``warm`` runs ``warmup_s`` ahead, the rest is spun
+        self.warm = warm if warmup_s > 0.0 else None
+        self.warmup_s = float(warmup_s)
         self.step = step
         self.policy: OverrunPolicy = policy
         self.housekeeping = housekeeping
@@ -269,6 +287,8 @@ class FrameLoop:
         step = self.step
         housekeeping = self.housekeeping
         prepare = self.prepare
+        warm = self.warm
+        warmup_s = self.warmup_s
         stop_on_overrun = self.policy == "stop"
         stats_every = self.stats_every
         now = clock.now
@@ -286,7 +306,15 @@ class FrameLoop:
                 self.stop_reason = "frames"
                 break
             deadline = t_start + tick * frame_s
-            clock.sleep_until(deadline)
+            if warm is None:
+                clock.sleep_until(deadline)
+            else:
+                clock.sleep_until(deadline - warmup_s)
+                if now() < deadline:  # a late frame goes straight to work
+                    warm(tick)
+                    if now() > deadline:
+                        stats.warm_late += 1
+                clock.spin_until(deadline)
             if prepare is not None:
                 prepare(tick)
             t0 = now()

@@ -140,3 +140,33 @@ def test_refused_frames_are_logged_at_most_every_ten_seconds(codec: Codec, caplo
     assert 1 <= len(warnings) <= 2
     assert "wrong length" in warnings[0].getMessage()
     assert codec.counters.wrong_length == 2000
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_incremental_inputs_equal_a_full_recompute_at_every_tick(config, plant_outputs, seed: int) -> None:
+    """Frames arriving, pausing past their timeouts and coming back: the cached inputs (updated in place
+    by each frame) equal the inputs recomputed from scratch, with the same timeout flags."""
+    import random
+
+    rng = random.Random(seed)
+    fast = Codec.from_config(config, plant_outputs)
+    full = Codec.from_config(config, plant_outputs)
+    alive = 0
+    silent_until = 0.0
+    for tick in range(3000):
+        now = tick * H
+        if now >= silent_until and rng.random() < 0.01:
+            silent_until = now + rng.uniform(0.0, 0.1)  # the ECU goes quiet, often past the 30 ms timeout
+        if now >= silent_until and rng.random() < 0.3:
+            alive = (alive + 1) % 16
+            kind = rng.choice(["ECU_EngineData", "ECU_AcCommand"])
+            if kind == "ECU_EngineData":
+                msg = frame(fast, kind, EngineSpeed=rng.uniform(600, 6000), EngineData_Alive=alive)
+            else:
+                msg = frame(fast, kind, AcClutch=rng.choice([0, 1]), AcValveDuty=rng.random(), AcCommand_Alive=alive)
+            fast.feed(msg, now)
+            full.feed(msg, now)
+        full._dirty = True  # the reference: every input recomputed from its slot and freshness
+        assert fast.inputs(now) == full.inputs(now), tick
+        assert fast.timeout_flags == full.timeout_flags
+        assert fast.timed_out == full.timed_out

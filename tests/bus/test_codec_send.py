@@ -69,6 +69,32 @@ def test_a_phase_shifts_the_grid_by_whole_frames() -> None:
     assert sends == [3, 10, 16]  # 3 + ceil(n x 6.25)
 
 
+@pytest.mark.parametrize(("cycle_ms", "phase"), [(10, 0), (10, 3), (20, 5), (100, 8), (1.6, 0), (0.5, 2)])
+def test_next_tick_is_the_first_tick_the_grid_is_due_again(cycle_ms: float, phase: int) -> None:
+    """The codec skips its send scan until ``next_tick``: no send may fall before it."""
+    grid = CycleGrid(cycle_ms / 1000.0, phase_ticks=phase)
+    frame_ns = 1_600_000
+    expected = grid.next_tick(frame_ns)
+    for tick in range(2000):
+        due = grid.due(tick, frame_ns)
+        assert due == (tick >= expected), tick
+        if due:
+            expected = grid.next_tick(frame_ns)
+            assert expected > tick
+
+
+def test_the_frames_of_skipped_scans_equal_a_scan_of_every_tick(codec: Codec) -> None:
+    """frames_due with its early-out sends exactly what a check of every grid on every tick sends."""
+    outs = _outputs(codec)
+    sent = [(tick, m.arbitration_id) for tick in range(3000) for _r, m in codec.frames_due(tick, H, outs)]
+    codec.reset_schedule()
+    frame_ns = 1_600_000
+    grids = [CycleGrid(t.message.cycle_time / 1000.0, t.grid.phase_ticks) for t in codec.sent_messages]
+    ids = [t.message.frame_id for t in codec.sent_messages]
+    expected = [(tick, i) for tick in range(3000) for g, i in zip(grids, ids) if g.due(tick, frame_ns)]
+    assert sent == expected
+
+
 def test_a_skipped_tick_sends_once_not_a_burst() -> None:
     grid = CycleGrid(0.010)
     assert grid.due(0, 1_600_000)
@@ -158,3 +184,40 @@ def test_lin_status_goes_to_the_lin_role(codec: Codec) -> None:
     roles = {k: r for k, (r, _m) in _first_frames(codec, _outputs(codec)).items()}
     assert roles[codec.message("LIN_AltStatus").frame_id] == "lin"
     assert roles[codec.message("SIM_Torques").frame_id] == "main"
+
+
+@pytest.mark.parametrize("value", [1.0, math.nan, 1e12])
+def test_rehearse_changes_nothing_the_send_path_produces(value: float) -> None:
+    """Rehearsing before every tick (the loop's warm-up) leaves frames, alive counters and counters alone."""
+    from auxhil.config import load_config
+    from auxhil.plant.plant import build_plant
+
+    config = load_config()
+    names = build_plant(config, "hil").output_names
+    plain = Codec.from_config(config, names)
+    warmed = Codec.from_config(config, names)
+    outs = {name: value for name in names}
+    for tick in range(400):
+        warmed.rehearse(outs)
+        a = [(r, m.arbitration_id, bytes(m.data)) for r, m in plain.frames_due(tick, H, outs, SimStatus(), 0.0)]
+        b = [(r, m.arbitration_id, bytes(m.data)) for r, m in warmed.frames_due(tick, H, outs, SimStatus(), 0.0)]
+        assert a == b, tick
+    assert plain.counters == warmed.counters
+
+
+def test_a_sent_frame_deep_copies_into_an_equal_plain_message(codec: Codec) -> None:
+    """What python-can's virtual bus hands each receiver: a plain can.Message, equal, with its own data."""
+    import copy
+    import pickle
+
+    import can
+
+    _role, msg = codec.frames_due(0, H, _outputs(codec), SimStatus())[0]
+    msg.channel = "vcan0"
+    clone = copy.deepcopy(msg)
+    assert type(clone) is can.Message and type(clone.data) is bytearray
+    assert clone.equals(msg, timestamp_delta=0.0) and clone.channel == "vcan0"
+    assert clone.data is not msg.data
+    for name in ("is_rx", "is_fd", "is_remote_frame", "is_error_frame", "bitrate_switch", "error_state_indicator"):
+        assert getattr(clone, name) == getattr(msg, name), name
+    assert pickle.loads(pickle.dumps(msg)).equals(msg)

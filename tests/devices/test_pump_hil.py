@@ -92,3 +92,16 @@ def test_closing_the_valve_follows_the_solenoid_lag_in_the_plant() -> None:
     # valve closed, 1800 rpm pump: regulated flow through the gear alone -> standby + boost(3 Nm)
     np.testing.assert_allclose(out["pump_pressure_bar"], 4.0 + 20.0, rtol=1e-6)
     np.testing.assert_allclose(out["pump_flow_l_min"], 8.0, rtol=1e-6)
+
+
+def test_a_long_lived_pump_steps_exactly_like_a_fresh_one() -> None:
+    """The valve-lag gain and the gear conductance it keeps between steps never go stale."""
+    pump = PumpHil(DEFAULT, 0.5)
+    x = 0.5
+    for k in range(60):
+        h = (0.0016, 0.0005, 0.01)[(k // 20) % 3]
+        u = _u(300.0 + 5.0 * k, duty=(0.0, 1.0, 0.3)[k % 3], steer=(0.0, 2.0, 2.0, -5.0, math.nan)[k % 5])
+        mine = pump.step(k * h, h, x, u)
+        fresh = PumpHil(DEFAULT, 0.5).step(k * h, h, x, u)
+        assert repr(mine) == repr(fresh), k  # repr: NaN-safe and exact
+        x = mine[0]

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import math
 
-from auxhil.config import load_config
-from auxhil.plant.plant import Plant
+import pytest
 
-from .toys import NanAtDevice, ViscousDevice
+from auxhil.config import load_config
+from auxhil.plant.plant import STATE_CHECK_TICKS, Plant
+
+from .toys import HiddenNanDevice, NanAtDevice, ViscousDevice
 
 
 def test_non_finite_output_resets_the_device_and_the_others_keep_running() -> None:
@@ -34,3 +36,22 @@ def test_out_of_range_and_non_finite_inputs_are_clamped_or_replaced_and_counted(
     assert u["ac_torque_limit_nm"] == math.inf  # "no limit" is a legal value
     assert plant.counters.clamped == {"engine_speed_rpm": 1, "ac_duty": 1}
     assert plant.counters.non_finite_inputs == {"electrical_load_w": 1}
+
+
+@pytest.mark.parametrize("position", [0, 1, 2])
+@pytest.mark.parametrize("divider", [1, 3])
+def test_a_non_finite_state_the_outputs_hide_is_found_within_the_check_period(position: int, divider: int) -> None:
+    """Each device's whole state is checked once every STATE_CHECK_TICKS of its runs (one device per tick)."""
+    cfg = load_config()
+    devices: list = [ViscousDevice(belt_key="pump", name=f"ok{i}") for i in range(2)]
+    devices.insert(position, HiddenNanDevice(5, belt_key="alternator", name="hidden", rate_divider=divider))
+    plant = Plant(cfg, devices, 0.0016, "hil")
+    runs = 0
+    for tick in range(divider * (5 + 2 * STATE_CHECK_TICKS)):
+        plant.step({"engine_speed_rpm": 1000.0})
+        if tick % divider == 0:
+            runs += 1
+        if plant.counters.device_faults:
+            break
+    assert plant.counters.device_faults == {"hidden": 1}
+    assert 5 <= runs < 5 + STATE_CHECK_TICKS  # found within one check period after it turned NaN

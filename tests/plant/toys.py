@@ -54,3 +54,19 @@ class NanAtDevice(ViscousDevice):
             y = dict(y)
             y[self.torque_output] = float("nan")
         return x2, y
+
+
+class HiddenNanDevice(ViscousDevice):
+    """Like ViscousDevice, but from its ``bad_from``-th run on its state carries a NaN its outputs do not show."""
+
+    def __init__(self, bad_from: int, **kw: object) -> None:
+        super().__init__(**kw)  # type: ignore[arg-type]
+        self.bad_from = bad_from
+
+    def initial_state(self) -> State:
+        return (0, 0.0)
+
+    def step(self, t: float, h: float, x: State, u: Inputs) -> tuple[State, Outputs]:
+        n, hidden = x
+        _, y = super().step(t, h, n, u)
+        return (n + 1, float("nan") if n + 1 >= self.bad_from else hidden), y

@@ -238,3 +238,33 @@ def test_a_long_stall_makes_simulated_time_jump_and_keeps_the_states() -> None:
         assert sim.daemon.resyncs == 1
         assert sim.daemon.loop.tick == sim.daemon.plant.tick
         np.testing.assert_allclose(sim.outputs["battery_soc"], soc, atol=1e-4)  # no jump in the states
+
+
+class _WallFake(FakeClock):
+    """A fake clock that claims to be a wall clock, so the daemon arms its warm-up."""
+
+    wall_clock = True
+
+
+@pytest.mark.parametrize(("clock_cls", "expected"), [(_WallFake, 49), (FakeClock, 0)])
+def test_the_daemon_rehearses_the_plant_before_each_frame_on_a_wall_clock(
+    busdouble: Any, clock_cls: type[FakeClock], expected: int
+) -> None:
+    config = load_config(None, {"runtime.warmup_s": 0.0003})
+    daemon = Daemon(config, clock=clock_cls(), opener=busdouble.Opener(), notifier=Notifier({}))
+    rehearsed: list[int] = []
+    original = daemon.plant.rehearse
+
+    def rehearse() -> None:
+        rehearsed.append(daemon.plant.tick)
+        original()
+
+    daemon.plant.rehearse = rehearse  # type: ignore[method-assign]
+    try:
+        daemon.step_frames(50)
+    finally:
+        daemon.close()
+    assert len(rehearsed) == expected
+    if expected:
+        # frame 0 starts at once (its deadline is now: no time to warm), every later one is rehearsed
+        assert rehearsed == list(range(1, 50))

@@ -36,6 +36,7 @@ map at construction; nothing is stored on disk.
 
 from __future__ import annotations
 
+import functools
 import logging
 import math
 import threading
@@ -83,6 +84,24 @@ class BridgeMap:
     @property
     def a_max(self) -> float:
         return A_CUT_IN * math.exp((self.x_step * (self.n_a - 1)) ** 2)
+
+    @functools.cached_property
+    def cells(self) -> tuple[tuple[tuple[float, ...], ...], ...]:
+        """Per grid cell ``[i][j]``: its corners at ``j`` and their steps to ``j + 1``.
+
+        ``(G[i][j], G[i][j+1] - G[i][j], G[i+1][j], G[i+1][j+1] - G[i+1][j])``
+        and the same four of ``H``: the differences the bilinear lookup takes,
+        taken once (for :class:`CycleAverager`; computed on first use).
+        """
+        g, hh = self.g, self.h
+        return tuple(
+            tuple(
+                (g[i][j], g[i][j + 1] - g[i][j], g[i + 1][j], g[i + 1][j + 1] - g[i + 1][j],
+                 hh[i][j], hh[i][j + 1] - hh[i][j], hh[i + 1][j], hh[i + 1][j + 1] - hh[i + 1][j])
+                for j in range(self.n_b - 1)
+            )
+            for i in range(self.n_a - 1)
+        )
 
     def lookup(self, a: float, b: float) -> tuple[float, float, float]:
         """``(G, H, dG/dln(a))`` at ``(a, b)``; zero below cut-in, held at the grid's edges."""
@@ -249,23 +268,100 @@ def generate(key: tuple[float | int, ...]) -> BridgeMap:
     )
 
 
+class CycleAverager:
+    """:func:`cycle_average` for one machine and map, the per-step path of the hil model.
+
+    The machine's constants and the map's grid are read once here, and the
+    bilinear lookup of :meth:`BridgeMap.lookup` is written out in the call (no
+    intermediate calls or tuples), with the differences along ``b`` taken from
+    :attr:`BridgeMap.cells` and the ``b``-axis cell memoised on the speed.  The
+    arithmetic, operation for operation, is that of :meth:`BridgeMap.lookup`
+    scaled as the module docstring says, so the results are identical
+    (``tests/devices/alternator/test_alt_hotpath.py`` holds it to that).
+    """
+
+    def __init__(self, bmap: BridgeMap, p: MachineParams) -> None:
+        self.bmap = bmap
+        self._pole_pairs = p.pole_pairs
+        self._vd2 = 2.0 * p.diode_forward_drop_v
+        self._L = p.phase_inductance_h
+        self._R = p.stator_resistance_ohm
+        self._x_step = bmap.x_step
+        self._top = bmap.n_a - 1
+        self._y0 = bmap.y0
+        self._y_step = bmap.y_step
+        self._jtop = bmap.n_b - 1
+        self._cells = bmap.cells
+        #: memo (omega_e, j, fy): the b-axis cell and fraction depend on the speed alone,
+        #: which the real-time frame often holds (an engine speed held between CAN frames)
+        self._b_axis: tuple[float, int, float] = (math.nan, 0, 0.0)
+
+    def average(self, omega_m: float, psi: float, v_dc: float) -> tuple[float, float, float]:
+        """Cycle-mean ``(I_dc, P_cu, dI_dc/dV_dc)`` at rotor speed, flux linkage and DC voltage.
+
+        (A method rather than ``__call__``: CPython calls a plain method faster.)
+        """
+        omega_e = self._pole_pairs * omega_m
+        v_b = v_dc + self._vd2
+        if omega_e <= 0.0 or psi <= 0.0 or v_b <= 0.0:
+            return 0.0, 0.0, 0.0
+        L = self._L
+        a = omega_e * psi / v_b
+        if a <= A_CUT_IN:
+            return 0.0, 0.0, 0.0
+        R = self._R
+        # -- BridgeMap.lookup(a, b), inline; the b axis first (memoised on the speed)
+        b_axis = self._b_axis
+        if b_axis[0] != omega_e:
+            b = R / (omega_e * L)
+            y = (math.log(b) - self._y0) / self._y_step if b > 0.0 else 0.0
+            jtop = self._jtop
+            if y <= 0.0:
+                j, fy = 0, 0.0
+            elif y >= jtop:
+                j, fy = jtop - 1, 1.0
+            else:
+                j = int(y)
+                fy = y - j
+            b_axis = (omega_e, j, fy)
+            self._b_axis = b_axis
+        _, j, fy = b_axis
+        sq = math.sqrt(math.log(a / A_CUT_IN))
+        x_step = self._x_step
+        x = sq / x_step
+        top = self._top
+        if x >= top:
+            i, fx = top - 1, 1.0
+            outside = True
+        else:
+            i = int(x)
+            fx = x - i
+            outside = False
+        g00, dg0, g10, dg1, h00, dh0, h10, dh1 = self._cells[i][j]
+        ga = g00 + fy * dg0
+        gb = g10 + fy * dg1
+        ha = h00 + fy * dh0
+        hb = h10 + fy * dh1
+        # dG/dln(a) = dG/ds / (2 s)
+        slope = 0.0 if outside or sq <= 0.0 else (gb - ga) / x_step / (2.0 * sq)
+        g = ga + fx * (gb - ga)
+        h = ha + fx * (hb - ha)
+        # -- end of the lookup
+        scale = psi / L
+        # dI/dV' = scale dG/dln(a) dln(a)/dV' = -scale slope / V'
+        return scale * g, R * scale * scale * h, -scale * slope / v_b
+
+
 def cycle_average(
     bmap: BridgeMap, p: MachineParams, omega_m: float, psi: float, v_dc: float
 ) -> tuple[float, float, float]:
-    """Cycle-mean ``(I_dc, P_cu, dI_dc/dV_dc)`` at rotor speed, flux linkage and DC voltage."""
-    omega_e = p.pole_pairs * omega_m
-    v_b = v_dc + 2.0 * p.diode_forward_drop_v
-    if omega_e <= 0.0 or psi <= 0.0 or v_b <= 0.0:
-        return 0.0, 0.0, 0.0
-    L = p.phase_inductance_h
-    a = omega_e * psi / v_b
-    if a <= A_CUT_IN:
-        return 0.0, 0.0, 0.0
-    b = p.stator_resistance_ohm / (omega_e * L)
-    g, h, slope = bmap.lookup(a, b)
-    scale = psi / L
-    # dI/dV' = scale dG/dln(a) dln(a)/dV' = -scale slope / V'
-    return scale * g, p.stator_resistance_ohm * scale * scale * h, -scale * slope / v_b
+    """Cycle-mean ``(I_dc, P_cu, dI_dc/dV_dc)`` at rotor speed, flux linkage and DC voltage.
+
+    ``I_dc = psi/L G(a, b)``, ``P_cu = R_s (psi/L)^2 H(a, b)`` with
+    ``a = omega_e psi / (V_dc + 2 V_d)``, ``b = R_s / (omega_e L)``; zero below
+    cut-in.  (A one-off evaluation; a model keeps a :class:`CycleAverager`.)
+    """
+    return CycleAverager(bmap, p).average(omega_m, psi, v_dc)
 
 
 def hil_steady_cycle(bmap: BridgeMap, p: MachineParams, omega_m: float, i_f: float, v_dc: float) -> SteadyCycle:
@@ -294,6 +390,7 @@ __all__ = [
     "A_CUT_IN",
     "TWO_PI",
     "BridgeMap",
+    "CycleAverager",
     "bridge_map",
     "cycle_average",
     "generate",

@@ -40,21 +40,23 @@ from typing import ClassVar, NamedTuple
 from auxhil.devices.alternator.battery import (
     BatteryParams,
     BatteryState,
-    accumulate,
     initial_battery,
     slow_step,
     source_voltage,
 )
-from auxhil.devices.alternator.hilmap import BridgeMap, bridge_map, cycle_average
-from auxhil.devices.alternator.loads import LoadParams, load_current
+from auxhil.devices.alternator.hilmap import BridgeMap, CycleAverager, bridge_map
+from auxhil.devices.alternator.loads import LoadParams
 from auxhil.devices.alternator.machine import TWO_PI, MachineParams, field_step, stator_step
 from auxhil.devices.alternator.regulator import (
+    Regulator,
     RegulatorParams,
     RegulatorState,
     initial_regulator,
-    regulate,
 )
 from auxhil.plant.base import SHAFT_SPEED, DeviceModel, Fidelity, Inputs, MultiRate, Outputs
+
+#: ``tuple.__new__``: builds a NamedTuple state without its Python-level ``__new__`` frame (hot path)
+_new_tuple = tuple.__new__
 
 #: the regulator's LIN status outputs (frame 0x11) and the other extras, with units
 EXTRA_OUTPUTS: dict[str, str] = {
@@ -132,11 +134,35 @@ class AlternatorModel(DeviceModel):
         super().__init__(fidelity)
         self.params = params
         mp = params.machine
+        bp = params.battery
         self.inertia_kg_m2 = mp.inertia_kg_m2
         self.max_step_s = mp.mil_max_step_s if fidelity == "mil" else math.inf
         #: the hil bridge map (generated or taken from the cache at construction)
         self.bridge: BridgeMap | None = bridge_map(mp, omega_m_max) if fidelity == "hil" else None
         self._schedules: dict[float, MultiRate] = {}
+        # -- the per-step path: the parameters' derived values read once (they are frozen)
+        self._regulator = Regulator(params.regulator, mp.rotor_resistance_ohm, mp.freewheel_diode_drop_v)
+        self._averager = CycleAverager(self.bridge, mp) if self.bridge is not None else None
+        self._mutual_h = mp.mutual_inductance_h
+        self._rotor_r = mp.rotor_resistance_ohm
+        self._rotor_l = mp.rotor_inductance_h
+        self._fw_drop = mp.freewheel_diode_drop_v
+        self._vd2 = 2.0 * mp.diode_forward_drop_v
+        self._c_link = mp.dc_link_capacitance_f
+        self._friction_nm = mp.friction_torque_nm
+        self._friction_w = mp.friction_smoothing_rad_s
+        self._windage = mp.windage_coefficient_nm_s2
+        self._r0 = bp.series_resistance_ohm
+        self._g0 = 1.0 / bp.series_resistance_ohm
+        self._g0_half = 0.5 / bp.series_resistance_ohm
+        self._load_floor = params.loads.voltage_floor_v
+        self._load_floor_sq = params.loads.voltage_floor_v * params.loads.voltage_floor_v
+        #: memo (soc, OCV(soc)): the state of charge only moves at the battery's slow steps
+        self._ocv: tuple[float, float] = (math.nan, math.nan)
+        #: memo (rotor speed, friction and windage torque)
+        self._friction: tuple[float, float] = (math.nan, math.nan)
+        #: memo (h, C/h, C/h + 1/R0, C/h + 0.5/R0, battery divider) of the step length
+        self._per_h: tuple[float, float, float, float, int] = (math.nan, math.nan, math.nan, math.nan, 1)
 
     # -- state ---------------------------------------------------------------
 
@@ -157,18 +183,22 @@ class AlternatorModel(DeviceModel):
     # -- step ----------------------------------------------------------------
 
     def step(self, t: float, h: float, x: AlternatorState, u: Inputs) -> tuple[AlternatorState, Outputs]:
-        p = self.params
-        mp = p.machine
-        bp = p.battery
+        # The hot path of the real-time frame: the constants are hoisted into ``__init__``
+        # and a few one-line helpers are written out where they are used (each says
+        # which); the arithmetic is theirs, operation for operation.
         w = u[SHAFT_SPEED]
         if not w > 0.0:
             w = 0.0
-        v_dc = x.v_dc
-        i_f = x.i_f
-        e_batt = source_voltage(bp, x.battery)
-        reg, ro = regulate(
-            p.regulator,
-            x.regulator,
+        i_f, _i_a, _i_b, _i_c, _theta, v_dc, pwm_period, _pwm_duty, reg_x, battery = x
+        soc, v_rc, charge_c, elapsed_s = battery
+        # e_batt = source_voltage(battery params, battery) with OCV(soc) memoised
+        ocv = self._ocv
+        if ocv[0] != soc:
+            ocv = (soc, self.params.battery.ocv(soc))
+            self._ocv = ocv
+        e_batt = ocv[1] + v_rc
+        reg, duty, setpoint_v, flag_el, flag_mech, flag_lin, flag_exc = self._regulator.step(
+            reg_x,
             h,
             v_dc,
             i_f,
@@ -178,24 +208,29 @@ class AlternatorModel(DeviceModel):
             u["alternator_exc_limit_a"],
             u["alternator_lin_age_s"],
             u["alternator_lrc_cutoff_rpm"],
-            mp.rotor_resistance_ohm,
-            mp.freewheel_diode_drop_v,
         )
-        psi = mp.mutual_inductance_h * i_f
-        if self.bridge is not None:
+        psi = self._mutual_h * i_f
+        averager = self._averager
+        if averager is not None:
             # hil: duty-averaged field voltage, cycle-averaged bridge
-            on = ro.duty
-            i_f_next = field_step(i_f, h, on, v_dc, mp)
-            i_supply = on * i_f
-            i_bridge, p_cu, g_bridge = cycle_average(self.bridge, mp, w, psi, v_dc)
+            # i_f_next = field_step(i_f, h, duty, v_dc, machine)
+            u_f = duty * v_dc
+            if i_f > 0.0:
+                u_f -= (1.0 - duty) * self._fw_drop
+            i_f_next = i_f + h * (u_f - self._rotor_r * i_f) / self._rotor_l
+            if not i_f_next > 0.0:
+                i_f_next = 0.0
+            i_supply = duty * i_f
+            i_bridge, p_cu, g_bridge = averager.average(w, psi, v_dc)
             if w > 0.0:
-                torque_em = ((v_dc + 2.0 * mp.diode_forward_drop_v) * i_bridge + p_cu) / w
+                torque_em = ((v_dc + self._vd2) * i_bridge + p_cu) / w
             else:
                 torque_em = 0.0
             i_a = i_b = i_c = theta = 0.0
-            pwm_period, pwm_duty = x.pwm_period, ro.duty
+            pwm_duty = duty
         else:
-            on, pwm_period, pwm_duty = self._pwm_on_fraction(t, h, x, ro.duty)
+            mp = self.params.machine
+            on, pwm_period, pwm_duty = self._pwm_on_fraction(t, h, x, duty)
             i_f_next = field_step(i_f, h, on, v_dc, mp)
             i_supply = on * 0.5 * (i_f + i_f_next)
             omega_e = mp.pole_pairs * w
@@ -210,39 +245,61 @@ class AlternatorModel(DeviceModel):
             torque_em = mp.pole_pairs * psi * r.sin_current
         # B+ node: backward Euler, linearised bridge and loads
         power = u["electrical_load_w"]
-        i_load, g_load = load_current(p.loads, power, v_dc)
-        r0 = bp.series_resistance_ohm
-        c_h = mp.dc_link_capacitance_f / h
-        denom = c_h + 1.0 / r0 - g_bridge + g_load
-        if denom < c_h + 0.5 / r0:  # a strongly negative load conductance: treat it explicitly
+        # i_load, g_load = load_current(loads, power, v_dc)
+        if power <= 0.0:
+            i_load = g_load = 0.0
+        elif v_dc >= self._load_floor:
+            i_load = power / v_dc
+            g_load = -i_load / v_dc
+        else:
+            g_load = power / self._load_floor_sq
+            i_load = g_load * v_dc if v_dc > 0.0 else 0.0
+        r0 = self._r0
+        # per step length: C/h, C/h + 1/R0, C/h + 0.5/R0 and the battery's divider
+        per_h = self._per_h
+        if per_h[0] != h:
+            c_h = self._c_link / h
+            per_h = (h, c_h, c_h + self._g0, c_h + self._g0_half, self.battery_schedule(h).divider)
+            self._per_h = per_h
+        _, c_h, c_h_g0, c_h_g0_half, divider = per_h
+        denom = c_h_g0 - g_bridge + g_load
+        if denom < c_h_g0_half:  # a strongly negative load conductance: treat it explicitly
             g_load = 0.0
-            denom = c_h + 1.0 / r0 - g_bridge
+            denom = c_h_g0 - g_bridge
         v_next = (
             c_h * v_dc + i_bridge - g_bridge * v_dc - i_supply - i_load + g_load * v_dc + e_batt / r0
         ) / denom
-        v_next = max(v_next, 0.0)
+        v_next = 0.0 if v_next < 0.0 else v_next  # max(v_next, 0.0)
         i_batt = (v_next - e_batt) / r0
-        bat = accumulate(x.battery, i_batt, h)
-        tick = round(t / h)
-        if self.battery_schedule(h).due(tick):
-            bat = slow_step(bp, bat)
-        torque = torque_em + mp.friction_torque(w)
-        state = AlternatorState(i_f_next, i_a, i_b, i_c, theta, v_next, pwm_period, pwm_duty, reg, bat)
+        # bat = accumulate(battery, i_batt, h), built positionally
+        bat = _new_tuple(BatteryState, (soc, v_rc, charge_c + i_batt * h, elapsed_s + h))
+        if round(t / h) % divider == 0:
+            bat = slow_step(self.params.battery, bat)
+        # friction and windage: machine.friction_torque(w) (abs(w) is w here, w >= 0),
+        # memoised on the speed (often held from frame to frame)
+        friction = self._friction
+        if friction[0] != w:
+            friction = (w, self._friction_nm * math.tanh(w / self._friction_w) + self._windage * w * w)
+            self._friction = friction
+        torque = torque_em + friction[1]
+        state = _new_tuple(
+            AlternatorState, (i_f_next, i_a, i_b, i_c, theta, v_next, pwm_period, pwm_duty, reg, bat)
+        )
         i_load_next = i_load + g_load * (v_next - v_dc)
         y = {
             "alt_torque_nm": torque,
             "alt_current_a": i_bridge + g_bridge * (v_next - v_dc) - i_supply,
             "alt_exc_current_a": i_f_next,
-            "alt_duty": ro.duty,
+            "alt_duty": duty,
             "battery_voltage_v": v_next,
             "battery_current_a": i_batt,
             "battery_soc": bat.soc,
-            "alt_flag_electrical": ro.flag_electrical,
-            "alt_flag_mechanical": ro.flag_mechanical,
-            "alt_flag_lin_timeout": ro.flag_lin_timeout,
-            "alt_flag_exc_limit": ro.exc_limited,
+            "alt_flag_electrical": flag_el,
+            "alt_flag_mechanical": flag_mech,
+            "alt_flag_lin_timeout": flag_lin,
+            "alt_flag_exc_limit": flag_exc,
             "alt_setpoint_clamps": float(reg.clamps),
-            "alt_setpoint_active_v": ro.setpoint_v,
+            "alt_setpoint_active_v": setpoint_v,
             "alt_load_current_a": i_load_next,
         }
         return state, y

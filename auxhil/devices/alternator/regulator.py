@@ -169,68 +169,141 @@ def regulate(
     field_resistance_ohm: float,
     freewheel_drop_v: float,
 ) -> tuple[RegulatorState, RegulatorOutput]:
-    """One regulator step: new state and the duty for the coming step."""
-    timeout = lin_age_s > p.lin_timeout_s
-    clamps = x.clamps
-    if timeout or not math.isfinite(setpoint_request_v):
-        v_set = p.default_setpoint_v
-        lrc = p.default_lrc_s
-        cutoff = p.default_lrc_cutoff_rotor_rpm
-        limit = p.default_exc_limit_a
-        request = x.last_request_v
-    else:
-        v_set, clamped = p.quantise(setpoint_request_v)
-        if clamped and setpoint_request_v != x.last_request_v:
-            clamps += 1
-        request = setpoint_request_v
-        lrc = lrc_s
-        cutoff = lrc_cutoff_rpm
-        limit = exc_limit_a
-    alpha = 1.0 - math.exp(-h / p.voltage_filter_s)
-    v_meas = x.v_meas + alpha * (v_bplus - x.v_meas)
-    err = v_set - v_meas
-    raw = p.proportional_gain_per_v * err + x.integral
-    rotor_rpm = omega_m * RAD_S_TO_RPM
-    ceiling = 1.0
-    # excitation current limit: feed forward of the duty that holds i_f at the limit
-    v_on = v_bplus if v_bplus > 0.1 else 0.1
-    cap = (limit * field_resistance_ohm + freewheel_drop_v) / (v_on + freewheel_drop_v)
-    if i_f > limit:
-        cap -= p.exc_limit_gain_per_a * (i_f - limit)
-    cap = 0.0 if cap < 0.0 else cap
-    exc_limited = cap < ceiling
-    if exc_limited:
-        ceiling = cap
-    standstill = rotor_rpm < p.mechanical_flag_rotor_rpm
-    if standstill and p.preexcitation_duty < ceiling:
-        ceiling = p.preexcitation_duty
-    upper = ceiling
-    if lrc > 0.0 and rotor_rpm < cutoff:
-        ramp = x.duty + h / lrc
-        upper = min(upper, ramp)
-    duty = raw
-    duty = min(duty, upper)
-    duty = max(duty, 0.0)
-    # conditional integration: hold the integrator while a limit holds the duty and the
-    # error pushes further into it (no wind-up through the LRC ramp or the ceilings)
-    if (duty < raw and err > 0.0) or (duty > raw and err < 0.0):
-        integral = x.integral
-    else:
-        integral = x.integral + p.integral_gain_per_v_s * err * h
-        integral = 0.0 if integral < 0.0 else (1.0 if integral > 1.0 else integral)
-    at_ceiling = duty >= ceiling - 1e-6
-    if at_ceiling and err > p.electrical_flag_margin_v and not standstill:
-        electrical_s = x.electrical_s + h
-    else:
-        electrical_s = 0.0
-    flag_el = electrical_s >= p.electrical_flag_delay_s and electrical_s > 0.0
-    state = RegulatorState(v_meas, integral, duty, electrical_s, clamps, request)
-    out = RegulatorOutput(
-        duty=duty,
-        setpoint_v=v_set,
-        flag_electrical=1.0 if flag_el else 0.0,
-        flag_mechanical=1.0 if standstill else 0.0,
-        flag_lin_timeout=1.0 if timeout else 0.0,
-        exc_limited=1.0 if (exc_limited and duty >= cap - 1e-6) else 0.0,
+    """One regulator step: new state and the duty for the coming step.
+
+    A convenience for one-off steps; a model that steps the regulator every
+    frame keeps a :class:`Regulator` (the same arithmetic, with its constants
+    and memos kept between steps).
+    """
+    state, *out = Regulator(p, field_resistance_ohm, freewheel_drop_v).step(
+        x, h, v_bplus, i_f, omega_m, setpoint_request_v, lrc_s, exc_limit_a, lin_age_s, lrc_cutoff_rpm
     )
-    return state, out
+    return state, RegulatorOutput._make(out)
+
+
+#: ``tuple.__new__``: builds a NamedTuple without the Python-level ``__new__`` frame (hot path)
+_new_tuple = tuple.__new__
+
+
+class Regulator:
+    """The regulator of one model: :func:`regulate` with its per-step costs hoisted.
+
+    Everything that depends on the parameters alone is read once here; the
+    measurement filter's coefficient (a function of the step) and the last
+    quantised set point (a function of the request) are memoised, since both
+    rarely change between steps.  The memos are pure caches: the results are
+    exactly those of recomputing every step, and the state ``x`` is never
+    mutated.
+    """
+
+    def __init__(self, p: RegulatorParams, field_resistance_ohm: float, freewheel_drop_v: float) -> None:
+        self.params = p
+        self._field_r = field_resistance_ohm
+        self._fw_drop = freewheel_drop_v
+        self._lin_timeout = p.lin_timeout_s
+        self._filter_s = p.voltage_filter_s
+        self._kp = p.proportional_gain_per_v
+        self._ki = p.integral_gain_per_v_s
+        self._exc_gain = p.exc_limit_gain_per_a
+        self._preexc = p.preexcitation_duty
+        self._mech_rpm = p.mechanical_flag_rotor_rpm
+        self._el_margin = p.electrical_flag_margin_v
+        self._el_delay = p.electrical_flag_delay_s
+        self._fallback = (p.default_setpoint_v, p.default_lrc_s, p.default_lrc_cutoff_rotor_rpm,
+                          p.default_exc_limit_a)
+        #: memo (h, 1 - exp(-h / voltage_filter_s)); one tuple, so it is replaced atomically
+        self._alpha: tuple[float, float] = (math.nan, math.nan)
+        #: memo (request, quantised set point, clamped) of the last finite request
+        self._quantised: tuple[float, float, bool] = (math.nan, math.nan, False)
+
+    def step(
+        self,
+        x: RegulatorState,
+        h: float,
+        v_bplus: float,
+        i_f: float,
+        omega_m: float,
+        setpoint_request_v: float,
+        lrc_s: float,
+        exc_limit_a: float,
+        lin_age_s: float,
+        lrc_cutoff_rpm: float,
+    ) -> tuple[RegulatorState, float, float, float, float, float, float]:
+        """One regulator step (see :func:`regulate` for the arguments).
+
+        Returns the new state followed by the fields of :class:`RegulatorOutput`
+        in their order (flat, so the caller unpacks them without an object):
+        ``(state, duty, setpoint_v, flag_electrical, flag_mechanical,
+        flag_lin_timeout, exc_limited)``.
+        """
+        v_meas0, integral0, duty0, electrical_s0, clamps, last_request_v = x
+        timeout = lin_age_s > self._lin_timeout
+        if timeout or not math.isfinite(setpoint_request_v):
+            v_set, lrc, cutoff, limit = self._fallback
+            request = last_request_v
+        else:
+            q = self._quantised
+            if q[0] != setpoint_request_v:
+                q = (setpoint_request_v, *self.params.quantise(setpoint_request_v))
+                self._quantised = q
+            v_set = q[1]
+            if q[2] and setpoint_request_v != last_request_v:
+                clamps += 1
+            request = setpoint_request_v
+            lrc = lrc_s
+            cutoff = lrc_cutoff_rpm
+            limit = exc_limit_a
+        memo = self._alpha
+        if memo[0] != h:
+            memo = (h, 1.0 - math.exp(-h / self._filter_s))
+            self._alpha = memo
+        alpha = memo[1]
+        v_meas = v_meas0 + alpha * (v_bplus - v_meas0)
+        err = v_set - v_meas
+        raw = self._kp * err + integral0
+        rotor_rpm = omega_m * RAD_S_TO_RPM
+        ceiling = 1.0
+        # excitation current limit: feed forward of the duty that holds i_f at the limit
+        fw = self._fw_drop
+        v_on = v_bplus if v_bplus > 0.1 else 0.1
+        cap = (limit * self._field_r + fw) / (v_on + fw)
+        if i_f > limit:
+            cap -= self._exc_gain * (i_f - limit)
+        cap = 0.0 if cap < 0.0 else cap
+        exc_limited = cap < ceiling
+        if exc_limited:
+            ceiling = cap
+        standstill = rotor_rpm < self._mech_rpm
+        if standstill and self._preexc < ceiling:
+            ceiling = self._preexc
+        upper = ceiling
+        if lrc > 0.0 and rotor_rpm < cutoff:
+            ramp = duty0 + h / lrc
+            upper = ramp if ramp < upper else upper  # min(upper, ramp)
+        # duty = max(min(raw, upper), 0.0), written out (the same results, NaN included)
+        duty = upper if upper < raw else raw
+        duty = 0.0 if duty < 0.0 else duty
+        # conditional integration: hold the integrator while a limit holds the duty and the
+        # error pushes further into it (no wind-up through the LRC ramp or the ceilings)
+        if (duty < raw and err > 0.0) or (duty > raw and err < 0.0):
+            integral = integral0
+        else:
+            integral = integral0 + self._ki * err * h
+            integral = 0.0 if integral < 0.0 else (1.0 if integral > 1.0 else integral)
+        at_ceiling = duty >= ceiling - 1e-6
+        if at_ceiling and err > self._el_margin and not standstill:
+            electrical_s = electrical_s0 + h
+        else:
+            electrical_s = 0.0
+        flag_el = electrical_s >= self._el_delay and electrical_s > 0.0
+        # RegulatorState(v_meas, integral, duty, electrical_s, clamps, request), built positionally
+        state = _new_tuple(RegulatorState, (v_meas, integral, duty, electrical_s, clamps, request))
+        return (
+            state,
+            duty,
+            v_set,
+            1.0 if flag_el else 0.0,
+            1.0 if standstill else 0.0,
+            1.0 if timeout else 0.0,
+            1.0 if (exc_limited and duty >= cap - 1e-6) else 0.0,
+        )

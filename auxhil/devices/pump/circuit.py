@@ -40,6 +40,9 @@ from auxhil.signals import M3_S_TO_L_MIN, PA_PER_BAR
 
 LOG = logging.getLogger(__name__)
 
+#: ``tuple.__new__``: builds a NamedTuple without its Python-level ``__new__`` frame
+_new_tuple = tuple.__new__
+
 
 class CircuitState(NamedTuple):
     #: discharge pressure p_r, Pa gauge
@@ -64,6 +67,8 @@ class Circuit:
         self.boost_p = tuple(float(v) * PA_PER_BAR for v in p.boost_pressure_bar)
         #: fully open bypass conductance C_d A sqrt(2 / rho), m^3/s/sqrt(Pa)
         self.bypass_g_max = p.discharge_coefficient * p.bypass_area_m2 * math.sqrt(2.0 / p.oil_density_kg_m3)
+        #: memo (steering torque, G_gear) of the last torque; one tuple, so it is replaced atomically
+        self._gear: tuple[float, float] = (math.nan, math.nan)
 
     def assist_pa(self, steering_torque_nm: float) -> float:
         """Boost-curve assist pressure for a steering torque (either sign), Pa; held at the ends."""
@@ -83,15 +88,23 @@ class Circuit:
         """The circuit's operating point; finite and non-negative for any input."""
         w = shaft_speed_rad_s if shaft_speed_rad_s > 0.0 else 0.0
         q_pump = self.displacement_m3_rad * w
-        q_reg = q_pump if q_pump < self.flow_limit_m3_s else self.flow_limit_m3_s
-        g_gear = self.flow_limit_m3_s / math.sqrt(self.standby_pa + self.assist_pa(steering_torque_nm))
+        limit = self.flow_limit_m3_s
+        q_reg = q_pump if q_pump < limit else limit
+        # G_gear depends on the steering torque alone: memoised (a NaN torque never matches)
+        gear = self._gear
+        if gear[0] != steering_torque_nm:
+            gear = (steering_torque_nm, limit / math.sqrt(self.standby_pa + self.assist_pa(steering_torque_nm)))
+            self._gear = gear
+        g_gear = gear[1]
         x = 0.0 if not valve_closed > 0.0 else (1.0 if valve_closed > 1.0 else valve_closed)
         g_bypass = (1.0 - x) * self.bypass_g_max
         q_over_g = q_reg / (g_gear + g_bypass)
         pressure = q_over_g * q_over_g
-        pressure = min(pressure, self.relief_pa)
+        relief = self.relief_pa
+        pressure = relief if relief < pressure else pressure  # min(pressure, relief)
         root = math.sqrt(pressure)
-        return CircuitState(pressure, g_gear * root, g_bypass * root)
+        # CircuitState(pressure, gear flow, bypass flow), built positionally (hot path)
+        return _new_tuple(CircuitState, (pressure, g_gear * root, g_bypass * root))
 
 
 def valve_lag(valve_closed: float, duty: float, h: float, time_constant_s: float) -> float:

@@ -14,7 +14,7 @@ import math
 from collections.abc import Mapping
 from typing import ClassVar
 
-from auxhil.devices.pump.circuit import Circuit, valve_lag
+from auxhil.devices.pump.circuit import Circuit
 from auxhil.devices.pump.geometry import mean_friction_coefficient
 from auxhil.devices.pump.params import PumpParams
 from auxhil.plant.base import SHAFT_SPEED, DeviceModel, Fidelity, Inputs, Outputs
@@ -66,6 +66,9 @@ class PumpHil(PumpBase):
 
     def __init__(self, params: PumpParams, initial_valve_duty: float) -> None:
         super().__init__(params, "hil", initial_valve_duty)
+        self._valve_tau = params.valve_time_constant_s
+        #: memo (h, 1 - exp(-h / tau)) of the valve lag's gain; one tuple, replaced atomically
+        self._valve_gain: tuple[float, float] = (math.nan, math.nan)
 
     def initial_state(self) -> float:
         return self.initial_valve_closed
@@ -74,16 +77,23 @@ class PumpHil(PumpBase):
         w = u[SHAFT_SPEED]
         if not 0.0 < w < math.inf:  # standing, or no valid speed: no flow, no friction
             w = 0.0
-        x_next = valve_lag(x, u["pump_valve_duty"], h, self.params.valve_time_constant_s)
-        op = self.circuit.solve(w, u["steering_torque_nm"], x_next)
-        static = self.static_torque_nm(op.pressure_pa)
+        # x_next = valve_lag(x, duty, h, tau), its gain memoised per step length
+        gain = self._valve_gain
+        if gain[0] != h:
+            gain = (h, 1.0 - math.exp(-h / self._valve_tau))
+            self._valve_gain = gain
+        duty = u["pump_valve_duty"]
+        d = 0.0 if not duty > 0.0 else (1.0 if duty > 1.0 else duty)
+        x_next = x + gain[1] * (d - x)
+        pressure, gear_flow, bypass_flow = self.circuit.solve(w, u["steering_torque_nm"], x_next)
+        static = self._static_factor * (pressure - self._intake_pa)  # static_torque_nm(pressure)
         friction = self.friction_k * w * w
         return x_next, {
             "pump_torque_nm": static + friction,
-            "pump_pressure_bar": op.pressure_pa / PA_PER_BAR,
-            "pump_flow_l_min": op.gear_flow_m3_s * M3_S_TO_L_MIN,
+            "pump_pressure_bar": pressure / PA_PER_BAR,
+            "pump_flow_l_min": gear_flow * M3_S_TO_L_MIN,
             "pump_static_torque_nm": static,
             "pump_friction_torque_nm": friction,
-            "pump_bypass_flow_l_min": op.bypass_flow_m3_s * M3_S_TO_L_MIN,
+            "pump_bypass_flow_l_min": bypass_flow * M3_S_TO_L_MIN,
             "pump_valve_closed": x_next,
         }
