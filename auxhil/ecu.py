@@ -21,7 +21,8 @@ import math
 
 import can
 
-from auxhil.bus.codec import Codec, TxMessage, frame_ns_of, make_frame
+from auxhil.bus.codec import Codec, TxMessage, frame_loads, frame_ns_of, make_frame
+from auxhil.bus.codec import stagger as stagger_phases
 from auxhil.scenario import Scenario
 
 LOG = logging.getLogger(__name__)
@@ -31,8 +32,10 @@ class EcuEmulator:
     """Sends ``scenario.inputs_at(t)`` as the mapping's command frames.
 
     Each message goes out on its own ``GenMsgCycleTime`` grid; with
-    ``stagger`` (the default) message ``i`` of the mapping starts ``i`` frames
-    late, so that the cyclic frames do not all fall on one frame.
+    ``stagger`` (the default) the grids start on the frames the simulator's
+    own messages leave free (:func:`auxhil.bus.codec.stagger`), so that the
+    cyclic frames do not fall on one frame; ``stagger=False`` starts every
+    message at tick 0 (all of the scenario's inputs from t = 0).
     """
 
     def __init__(self, scenario: Scenario, codec: Codec, stagger: bool = True) -> None:
@@ -46,13 +49,17 @@ class EcuEmulator:
             message = rx.message
             if not message.cycle_time:
                 LOG.warning("%s has no GenMsgCycleTime: the emulated ECU sends it every frame", message.name)
-            # staggered by one frame each, as the simulator's own messages: a real ECU's COM stack does
-            # not send all its cyclic frames in one burst either (and the burst would set the worst frame)
-            # (``stagger=False``: every message starts at tick 0, the scenario's inputs all at t = 0)
-            tx = TxMessage(message, rx.role, rx.alive, "command", phase_ticks=len(self._tx) if stagger else 0)
+            tx = TxMessage(message, rx.role, rx.alive, "command")
             for slot in rx.slots:
                 tx.add(slot.signal, slot.name, slot.factor)
             self._tx.append(tx)
+        if stagger:
+            # spread over the frames the simulator's own messages leave free: a real ECU's COM stack
+            # does not send its cyclic frames in one burst either (and a burst would set the worst frame)
+            frame_s = scenario.config.runtime.frame_s
+            busy = frame_loads([t.grid for t in codec.sent_messages], frame_s)
+            for tx, phase in zip(self._tx, stagger_phases([t.grid.cycle_ns / 1e9 for t in self._tx], frame_s, busy)):
+                tx.grid.phase_ticks = phase
         #: the command messages sent, in mapping order
         self.messages: tuple[str, ...] = tuple(t.message.name for t in self._tx)
         self._frame_s = -1.0

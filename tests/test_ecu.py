@@ -51,11 +51,13 @@ def test_frames_carry_the_scenario_values_and_defaults(outputs: tuple[str, ...])
     for tick in range(0, 1000):
         for role, msg in ecu.frames_due(tick, H):
             rx.feed(msg, tick * H, role)
-        if tick in (10, 312, 625, 999):  # from tick 4 on every message has been sent once (staggered starts)
+        if tick in (20, 312, 625, 999):  # by tick 20 every message has been sent (staggered starts)
             u = rx.inputs(tick * H)
-            # the 10 ms message last went out at the first tick at or after the last 10 ms grid point
-            grid_index = tick * 1_600_000 // 10_000_000
-            t_send = -(-grid_index * 10_000_000 // 1_600_000) * H
+            # the 10 ms message last went out at the first tick at or after the last point of its grid,
+            # which starts `phase` frames late
+            phase = next(t.grid.phase_ticks for t in ecu._tx if t.message.name == "ECU_EngineData")
+            grid_index = (tick - phase) * 1_600_000 // 10_000_000
+            t_send = (phase - (-grid_index * 10_000_000 // 1_600_000)) * H
             assert u["engine_speed_rpm"] == pytest.approx(1000 + 1000 * t_send, abs=0.125 + 1e-9)
             assert u["ac_clutch"] == 1.0
             assert u["electrical_load_w"] == 1234.0
@@ -66,11 +68,17 @@ def test_frames_carry_the_scenario_values_and_defaults(outputs: tuple[str, ...])
     assert rx.timed_out == frozenset()
 
 
-def test_the_command_messages_start_staggered_one_frame_apart(outputs: tuple[str, ...]) -> None:
-    """No burst: the first send of each command message falls on its own frame, 0, 1, 2, ..."""
-    ecu, _rx = _setup(outputs, {"engine_speed_rpm": 1500.0})
-    first: dict[int, int] = {}
-    for tick in range(20):
-        for _role, msg in ecu.frames_due(tick, H):
-            first.setdefault(msg.arbitration_id, tick)
-    assert sorted(first.values()) == list(range(len(ecu.messages)))
+def test_the_command_messages_avoid_each_other_and_the_simulators_frames(outputs: tuple[str, ...]) -> None:
+    """Staggered: no frame carries two commands, and the commands take the frames the simulator leaves free
+    first (789 frames/s on 625 frames/s: the fewest possible, 164, carry a command and a simulator frame)."""
+    from collections import Counter
+
+    from auxhil.bus.codec import frame_loads
+
+    ecu, rx = _setup(outputs, {"engine_speed_rpm": 1500.0})
+    commands = frame_loads([t.grid for t in ecu._tx], H)
+    simulator = frame_loads([t.grid for t in rx.sent_messages], H)
+    both = Counter(c + s for c, s in zip(commands, simulator))
+    assert max(commands) <= 2 and Counter(commands)[2] <= 5  # the 10 ms grid's 6/7-frame rhythm
+    assert both[3] == 0
+    assert both[2] <= 164 + 25

@@ -311,7 +311,8 @@ class CycleGrid:
     skipped tick (overrun) sends once on the next one, never a burst.  The
     grid may start ``phase_ticks`` frames late, so that messages of one
     sender do not all fall on the same frame (the burst would set the
-    worst-case frame time); the cycle stays exact.
+    worst-case frame time; :func:`stagger` picks the phases); the cycle
+    stays exact.
     """
 
     __slots__ = ("cycle_ns", "next_index", "phase_ticks")
@@ -338,6 +339,62 @@ class CycleGrid:
 
 def frame_ns_of(frame_s: float) -> int:
     return max(1, round(frame_s * 1e9))
+
+
+#: the window over which :func:`stagger` balances the sends, s (a whole number of every usual cycle)
+STAGGER_WINDOW_S = 1.0
+
+
+def stagger(cycles_s: Sequence[float], frame_s: float, busy: Sequence[int] | None = None) -> list[int]:
+    """Start ticks (phases) for cyclic messages so that as few as possible share a frame.
+
+    Greedy, in the given order: each message takes the phase within its
+    cycle that keeps the most loaded frame of :data:`STAGGER_WINDOW_S` least
+    loaded (then the sum of squared loads; then the earliest phase).
+    ``busy`` is a load already on the frames (e.g. another sender's
+    messages), one count per tick of the window.  A frame that sends two
+    messages costs two encodes and two sends: spreading them keeps the worst
+    frame (the p99) down, the cycle times stay exact.
+    """
+    frame_ns = frame_ns_of(frame_s)
+    n = max(1, round(STAGGER_WINDOW_S / frame_s))
+    load = list(busy) if busy is not None else [0] * n
+    if len(load) != n:
+        raise ValueError(f"busy: expected {n} frame loads, but got {len(load)}")
+    phases: list[int] = []
+    for cycle_s in cycles_s:
+        grid = CycleGrid(cycle_s, 0)
+        base = [t for t in range(n) if grid.due(t, frame_ns)]
+        span = max(1, -(-grid.cycle_ns // frame_ns))  # phases 0 .. one cycle of frames
+        best: tuple[int, int, int] | None = None
+        for phase in range(span):
+            ticks = [(t + phase) % n for t in base]  # the window repeats: a late start wraps around
+            worst = max((load[t] for t in ticks), default=0)
+            squares = sum(2 * load[t] + 1 for t in ticks)  # the growth of sum(load^2)
+            if best is None or (worst, squares) < best[:2]:
+                best = (worst, squares, phase)
+        phase = best[2] if best is not None else 0
+        for t in base:
+            load[(t + phase) % n] += 1
+        phases.append(phase)
+    return phases
+
+
+def frame_loads(grids: Sequence[CycleGrid], frame_s: float) -> list[int]:
+    """How many of ``grids`` are due on each frame of the steady, repeating :data:`STAGGER_WINDOW_S`.
+
+    The window wraps around (as in :func:`stagger`): a grid that starts late
+    counts its sends of one whole window.  The grids themselves are not changed.
+    """
+    frame_ns = frame_ns_of(frame_s)
+    n = max(1, round(STAGGER_WINDOW_S / frame_s))
+    load = [0] * n
+    for g in grids:
+        base = CycleGrid(g.cycle_ns / 1e9, 0)
+        for t in range(n):
+            if base.due(t, frame_ns):
+                load[(t + g.phase_ticks) % n] += 1
+    return load
 
 
 class AliveCounter:
@@ -701,7 +758,7 @@ class Codec:
                     ok = False
             if not ok:
                 continue
-            tx = TxMessage(msg, omap.bus, omap.alive, "outputs", phase_ticks=len(self._tx))
+            tx = TxMessage(msg, omap.bus, omap.alive, "outputs")
             for sname, oname in omap.signals.items():
                 if oname in outputs:
                     tx.add(sname, oname, omap.factors.get(sname, 1.0))
@@ -734,7 +791,7 @@ class Codec:
                 elif fname != "alive":
                     fields_out[fname] = sname
             if ok:
-                tx = TxMessage(msg, smap.bus, smap.alive, kind, phase_ticks=len(self._tx))
+                tx = TxMessage(msg, smap.bus, smap.alive, kind)
                 for fname, sname in fields_out.items():
                     tx.add(sname, fname)
                 self._tx.append(tx)
@@ -774,7 +831,16 @@ class Codec:
         params = config.sections.get("mapping")
         if not isinstance(params, MappingParams):
             raise ConfigError(["mapping: expected a mapping section, but it is missing"], config.source)
-        return cls(params, base_dir_of(config.source), config.inputs.as_dict(), output_names, config.source)
+        codec = cls(params, base_dir_of(config.source), config.inputs.as_dict(), output_names, config.source)
+        codec.stagger(config.runtime.frame_s)
+        return codec
+
+    def stagger(self, frame_s: float) -> None:
+        """Spread the simulator's cyclic messages over the frames of ``frame_s`` (:func:`stagger`)."""
+        phases = stagger([t.grid.cycle_ns / 1e9 for t in self._tx], frame_s)
+        for tx, phase in zip(self._tx, phases):
+            tx.grid.phase_ticks = phase
+        self.reset_schedule()
 
     # -- introspection -----------------------------------------------------
 

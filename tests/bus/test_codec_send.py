@@ -7,7 +7,7 @@ from collections import Counter
 
 import pytest
 
-from auxhil.bus.codec import Codec, CycleGrid, SimStatus, encode_checked
+from auxhil.bus.codec import Codec, CycleGrid, SimStatus, encode_checked, frame_loads, stagger
 from auxhil.errors import CodecError
 
 H = 0.0016
@@ -20,9 +20,9 @@ def _outputs(codec: Codec, value: float = 1.0) -> dict[str, float]:
 def _first_frames(
     codec: Codec, outs: dict[str, float], status: SimStatus | None = None
 ) -> dict[int, tuple[str, object]]:
-    """The first frame of every sent message (their grids start staggered by one frame each)."""
+    """The first frame of every sent message (their grids start staggered, within 1 s)."""
     first: dict[int, tuple[str, object]] = {}
-    for tick in range(len(codec.sent_messages)):
+    for tick in range(max(t.grid.phase_ticks for t in codec.sent_messages) + 1):
         for role, msg in codec.frames_due(tick, H, outs, status or SimStatus()):
             first.setdefault(msg.arbitration_id, (role, msg))
     assert len(first) == len(codec.sent_messages)
@@ -41,7 +41,31 @@ def test_each_message_is_sent_at_its_cycle_time_over_simulated_time(codec: Codec
         cycle_s = tx.message.cycle_time / 1000.0
         span = (n - tx.grid.phase_ticks) * H  # the grid starts phase_ticks frames late
         assert counts[tx.message.name] == math.ceil(span / cycle_s - 1e-9), tx.message.name
-    assert sorted(t.grid.phase_ticks for t in codec.sent_messages) == list(range(len(codec.sent_messages)))
+    assert max(frame_loads([t.grid for t in codec.sent_messages], H)) == 1  # staggered: one message a frame
+
+
+@pytest.mark.parametrize(
+    ("cycles_ms", "worst"),
+    [
+        ([10, 10, 10, 20, 20, 20, 20, 100, 100], 1),  # the bundled DBC: 520 sends/s on 625 frames/s
+        ([10] * 6, 1),  # 600 sends/s: still one a frame
+        ([10] * 7, 2),  # 700 sends/s on 625 frames: some frames must carry two
+        ([20, 20, 50, 50, 100], 1),
+    ],
+)
+def test_stagger_puts_the_fewest_messages_on_the_busiest_frame(cycles_ms: list[int], worst: int) -> None:
+    phases = stagger([c / 1000 for c in cycles_ms], H)
+    grids = [CycleGrid(c / 1000, p) for c, p in zip(cycles_ms, phases)]
+    load = frame_loads(grids, H)
+    assert max(load) == worst
+    assert sum(load) == sum(round(1000 / c) for c in cycles_ms)  # every cycle kept: sends per second
+
+
+def test_stagger_fills_the_frames_another_sender_leaves_free() -> None:
+    busy = frame_loads([CycleGrid(0.010, p) for p in range(3)], H)  # 300 of the 625 frames taken
+    phases = stagger([0.020] * 5, H, busy)  # 250 more sends fit into the 325 free frames
+    load = frame_loads([CycleGrid(0.020, p) for p in phases], H)
+    assert max(b + x for b, x in zip(busy, load)) == 1
 
 
 def codec_name(codec: Codec, msg) -> str:
