@@ -1,10 +1,12 @@
 """How much slower the same plant step is when the process sleeps between frames.
 
-Runs the hil plant of every device three ways, 4000 frames each, and prints
+Runs the hil plant of every device four ways, 4000 frames each, and prints
 the median and p99 compute time of one step: back to back (``hot``), after a
-busy-wait to each absolute 1.6 ms deadline (``spin``) and after sleeping to it
-(``sleep``).  On a shared VM the ``sleep`` figure is a multiple of the others:
-that is the platform, not the frame's work.
+busy-wait to each absolute 1.6 ms deadline (``spin``), after sleeping to it
+(``sleep``) and after the daemon's warm-up (``warm``: sleep to 0.3 ms before
+the deadline, :meth:`Plant.rehearse`, spin the rest; ``runtime.warmup_s``).
+On a shared VM the ``sleep`` figure is a multiple of the others: that is the
+platform, not the frame's work.
 
     .venv/bin/python benchmarks/sleep_penalty.py [--frames 4000]
 """
@@ -17,6 +19,9 @@ import time
 
 from auxhil.config import load_config
 from auxhil.plant.plant import build_plant
+
+#: the daemon's default warm-up lead (config/default.yaml runtime.warmup_s), s
+WARMUP_S = 0.0003
 
 INPUTS = {"engine_speed_rpm": 2000.0, "steering_torque_nm": 2.0, "pump_valve_duty": 0.3, "ac_clutch": 1.0,
           "ac_duty": 0.6, "electrical_load_w": 1200.0}
@@ -37,7 +42,7 @@ def main() -> int:
     for _ in range(2000):
         plant.step(INPUTS)
     figures = {}
-    for mode in ("hot", "spin", "sleep"):
+    for mode in ("hot", "spin", "sleep", "warm"):
         times = []
         start = time.perf_counter()
         for k in range(args.frames):
@@ -49,11 +54,19 @@ def main() -> int:
                 remaining = deadline - time.perf_counter()
                 if remaining > 0:
                     time.sleep(remaining)
+            elif mode == "warm":
+                remaining = deadline - WARMUP_S - time.perf_counter()
+                if remaining > 0:
+                    time.sleep(remaining)
+                plant.rehearse()
+                while time.perf_counter() < deadline:
+                    pass
             t0 = time.perf_counter()
             plant.step(INPUTS)
             times.append(time.perf_counter() - t0)
         figures[mode] = _quantiles_us(times)
     figures["sleep_over_hot_median"] = round(figures["sleep"]["median"] / figures["hot"]["median"], 2)
+    figures["warm_over_hot_median"] = round(figures["warm"]["median"] / figures["hot"]["median"], 2)
     print(json.dumps(figures, indent=2))
     return 0
 

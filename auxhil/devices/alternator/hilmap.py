@@ -103,6 +103,17 @@ class BridgeMap:
             for i in range(self.n_a - 1)
         )
 
+    def b_cell(self, b: float) -> tuple[int, float]:
+        """The grid cell ``j`` along ``b`` and the fraction ``fy`` in it (held at the grid's edges)."""
+        y = (math.log(b) - self.y0) / self.y_step if b > 0.0 else 0.0
+        jtop = self.n_b - 1
+        if y <= 0.0:
+            return 0, 0.0
+        if y >= jtop:
+            return jtop - 1, 1.0
+        j = int(y)
+        return j, y - j
+
     def lookup(self, a: float, b: float) -> tuple[float, float, float]:
         """``(G, H, dG/dln(a))`` at ``(a, b)``; zero below cut-in, held at the grid's edges."""
         if a <= A_CUT_IN:
@@ -117,15 +128,7 @@ class BridgeMap:
             i = int(x)
             fx = x - i
             outside = False
-        y = (math.log(b) - self.y0) / self.y_step if b > 0.0 else 0.0
-        jtop = self.n_b - 1
-        if y <= 0.0:
-            j, fy = 0, 0.0
-        elif y >= jtop:
-            j, fy = jtop - 1, 1.0
-        else:
-            j = int(y)
-            fy = y - j
+        j, fy = self.b_cell(b)
         g0 = self.g[i]
         g1 = self.g[i + 1]
         h0 = self.h[i]
@@ -288,9 +291,6 @@ class CycleAverager:
         self._R = p.stator_resistance_ohm
         self._x_step = bmap.x_step
         self._top = bmap.n_a - 1
-        self._y0 = bmap.y0
-        self._y_step = bmap.y_step
-        self._jtop = bmap.n_b - 1
         self._cells = bmap.cells
         #: memo (omega_e, j, fy): the b-axis cell and fraction depend on the speed alone,
         #: which the real-time frame often holds (an engine speed held between CAN frames)
@@ -313,17 +313,7 @@ class CycleAverager:
         # -- BridgeMap.lookup(a, b), inline; the b axis first (memoised on the speed)
         b_axis = self._b_axis
         if b_axis[0] != omega_e:
-            b = R / (omega_e * L)
-            y = (math.log(b) - self._y0) / self._y_step if b > 0.0 else 0.0
-            jtop = self._jtop
-            if y <= 0.0:
-                j, fy = 0, 0.0
-            elif y >= jtop:
-                j, fy = jtop - 1, 1.0
-            else:
-                j = int(y)
-                fy = y - j
-            b_axis = (omega_e, j, fy)
+            b_axis = (omega_e, *self.bmap.b_cell(R / (omega_e * L)))
             self._b_axis = b_axis
         _, j, fy = b_axis
         sq = math.sqrt(math.log(a / A_CUT_IN))
