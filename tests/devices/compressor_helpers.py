@@ -73,3 +73,16 @@ def steps_per_rev(w: float, h_target: float) -> tuple[float, int]:
     """A step close to ``h_target`` that divides one revolution exactly."""
     n = max(1, round(2.0 * math.pi / w / h_target))
     return 2.0 * math.pi / w / n, n
+
+
+def mil_frame_mean(mil: Compressor, x: CompressorState, u: Mapping[str, float], frame_s: float, sub: int,
+                   w: float, accel: float = 0.0) -> tuple[CompressorState, float]:
+    """The mil model over one frame in ``sub`` steps: its end state and the trapezoid mean of its
+    instantaneous torque (both ends included: the torque at the end from the kernel itself)."""
+    samples = []
+    for k in range(sub):
+        x, y = mil.step(k * frame_s / sub, frame_s / sub, x, u)
+        samples.append(y["ac_torque_nm"])
+    _, t_end, _ = mil.sweep(x.theta_rad, 0.0, x.mass_kg, x.alpha_rad, w, accel, False)
+    samples.append(t_end)
+    return x, float(np.trapezoid(samples) / sub)

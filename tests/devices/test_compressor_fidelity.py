@@ -9,7 +9,7 @@ import pytest
 
 from auxhil.signals import OUTPUTS
 
-from .compressor_helpers import inputs, model, run, shaft_speed, steps_per_rev
+from .compressor_helpers import inputs, mil_frame_mean, model, run, shaft_speed, steps_per_rev
 
 LINEAR = {"duty_points": [0.0, 1.0], "stroke_points": [0.0, 1.0]}
 FRAME = 0.0016
@@ -28,14 +28,7 @@ def test_hil_frame_average_equals_mean_of_mil_torque(engine_rpm: float, stroke: 
     for frame in range(12):
         x_hil, y_hil = hil.step(frame * FRAME, FRAME, x, u)
         # mil over the same angle, fine steps; trapezoid of the instantaneous torque
-        samples = []
-        xm = x
-        for k in range(sub):
-            xm, y = mil.step(k * FRAME / sub, FRAME / sub, xm, u)
-            samples.append(y["ac_torque_nm"])
-        _, t_end, _ = mil.sweep(xm.theta_rad, 0.0, xm.mass_kg, xm.alpha_rad, w, 0.0, False)
-        samples.append(t_end)
-        t_mil = np.trapezoid(samples) / sub
+        xm, t_mil = mil_frame_mean(mil, x, u, FRAME, sub, w)
         np.testing.assert_allclose(y_hil["ac_torque_nm"], t_mil, rtol=0.01)
         # the trapped masses do not depend on the step: the two fidelities end in the same state
         np.testing.assert_allclose(x_hil.mass_kg, xm.mass_kg, rtol=1e-9)

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from .compressor_helpers import inputs, model, params, run, shaft_speed, steps_per_rev
+from .compressor_helpers import inputs, mil_frame_mean, model, params, run, shaft_speed, steps_per_rev
 
 LINEAR = {"duty_points": [0.0, 1.0], "stroke_points": [0.0, 1.0]}
 FRAME = 0.0016
@@ -49,15 +49,9 @@ def test_hil_frame_average_equals_mean_of_mil_torque(variant: str, accel: float)
     hil_t, mil_t = [], []
     for frame in range(10):
         x_hil, y_hil = hil.step(frame * FRAME, FRAME, x, u)
-        samples = []
-        xm = x
-        for k in range(sub):
-            xm, y = mil.step(k * FRAME / sub, FRAME / sub, xm, u)
-            samples.append(y["ac_torque_nm"])
-        _, t_end, _ = mil.sweep(xm.theta_rad, 0.0, xm.mass_kg, xm.alpha_rad, w, accel, False)
-        samples.append(t_end)
+        xm, t_mil = mil_frame_mean(mil, x, u, FRAME, sub, w, accel)
         hil_t.append(y_hil["ac_torque_nm"])
-        mil_t.append(float(np.trapezoid(samples) / sub))
+        mil_t.append(t_mil)
         # the trapped masses do not depend on the step: the two fidelities end in the same state
         np.testing.assert_allclose(x_hil.mass_kg, xm.mass_kg, rtol=1e-9)
         x = x_hil

@@ -103,6 +103,17 @@ class BridgeMap:
             for i in range(self.n_a - 1)
         )
 
+    def a_cell(self, a: float) -> tuple[int, float, bool, float]:
+        """The grid cell ``i`` along ``a`` (above cut-in), the fraction in it, whether ``a`` is beyond
+        the grid (held at its edge) and ``sqrt(ln(a / a_cut_in))``, the grid's coordinate times ``x_step``."""
+        sq = math.sqrt(math.log(a / A_CUT_IN))
+        x = sq / self.x_step
+        top = self.n_a - 1
+        if x >= top:
+            return top - 1, 1.0, True, sq
+        i = int(x)
+        return i, x - i, False, sq
+
     def b_cell(self, b: float) -> tuple[int, float]:
         """The grid cell ``j`` along ``b`` and the fraction ``fy`` in it (held at the grid's edges)."""
         y = (math.log(b) - self.y0) / self.y_step if b > 0.0 else 0.0
@@ -118,16 +129,7 @@ class BridgeMap:
         """``(G, H, dG/dln(a))`` at ``(a, b)``; zero below cut-in, held at the grid's edges."""
         if a <= A_CUT_IN:
             return 0.0, 0.0, 0.0
-        sq = math.sqrt(math.log(a / A_CUT_IN))
-        x = sq / self.x_step
-        top = self.n_a - 1
-        if x >= top:
-            i, fx = top - 1, 1.0
-            outside = True
-        else:
-            i = int(x)
-            fx = x - i
-            outside = False
+        i, fx, outside, sq = self.a_cell(a)
         j, fy = self.b_cell(b)
         g0 = self.g[i]
         g1 = self.g[i + 1]
@@ -290,7 +292,6 @@ class CycleAverager:
         self._L = p.phase_inductance_h
         self._R = p.stator_resistance_ohm
         self._x_step = bmap.x_step
-        self._top = bmap.n_a - 1
         self._cells = bmap.cells
         #: memo (omega_e, j, fy): the b-axis cell and fraction depend on the speed alone,
         #: which the real-time frame often holds (an engine speed held between CAN frames)
@@ -316,17 +317,8 @@ class CycleAverager:
             b_axis = (omega_e, *self.bmap.b_cell(R / (omega_e * L)))
             self._b_axis = b_axis
         _, j, fy = b_axis
-        sq = math.sqrt(math.log(a / A_CUT_IN))
+        i, fx, outside, sq = self.bmap.a_cell(a)
         x_step = self._x_step
-        x = sq / x_step
-        top = self._top
-        if x >= top:
-            i, fx = top - 1, 1.0
-            outside = True
-        else:
-            i = int(x)
-            fx = x - i
-            outside = False
         g00, dg0, g10, dg1, h00, dh0, h10, dh1 = self._cells[i][j]
         ga = g00 + fy * dg0
         gb = g10 + fy * dg1
