@@ -115,7 +115,6 @@ class MonotonicClock(Clock):
         while now() < deadline:  # spin (or the last nanoseconds of a rounded deadline)
             pass
 
-
     def spin_until(self, deadline: float) -> None:
         now = self._now
         while now() < deadline:

@@ -35,6 +35,23 @@ def test_monotonic_clock_never_returns_before_the_deadline(use_nanosleep: bool, 
         assert clock.now() >= deadline
 
 
+def test_spin_until_never_returns_before_the_deadline() -> None:
+    clock = MonotonicClock()
+    start = clock.now()
+    for k in range(1, 4):
+        deadline = start + k * 0.0005
+        clock.spin_until(deadline)
+        assert clock.now() >= deadline
+    clock.spin_until(start - 1.0)  # a deadline long passed: returns (the test would hang otherwise)
+
+
+def test_a_fake_clock_spins_like_it_sleeps_and_is_no_wall_clock() -> None:
+    clock = FakeClock(2.0)
+    clock.spin_until(2.5)
+    assert clock.now() == 2.5 and clock.sleeps == 1
+    assert not clock.wall_clock and MonotonicClock().wall_clock
+
+
 def test_monotonic_clock_uses_absolute_sleep_on_linux() -> None:
     import sys
 
