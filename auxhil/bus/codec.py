@@ -39,6 +39,7 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from math import isfinite
+from operator import attrgetter
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -345,6 +346,17 @@ def frame_ns_of(frame_s: float) -> int:
 STAGGER_WINDOW_S = 1.0
 
 
+def _window(frame_s: float) -> int:
+    """Frames in :data:`STAGGER_WINDOW_S`."""
+    return max(1, round(STAGGER_WINDOW_S / frame_s))
+
+
+def _window_ticks(cycle_ns: int, frame_ns: int, n: int) -> list[int]:
+    """The ticks of a window of ``n`` frames on which a grid of ``cycle_ns`` starting at tick 0 is due."""
+    grid = CycleGrid(cycle_ns / 1e9, 0)
+    return [t for t in range(n) if grid.due(t, frame_ns)]
+
+
 def stagger(cycles_s: Sequence[float], frame_s: float, busy: Sequence[int] | None = None) -> list[int]:
     """Start ticks (phases) for cyclic messages so that as few as possible share a frame.
 
@@ -357,15 +369,15 @@ def stagger(cycles_s: Sequence[float], frame_s: float, busy: Sequence[int] | Non
     frame (the p99) down, the cycle times stay exact.
     """
     frame_ns = frame_ns_of(frame_s)
-    n = max(1, round(STAGGER_WINDOW_S / frame_s))
+    n = _window(frame_s)
     load = list(busy) if busy is not None else [0] * n
     if len(load) != n:
         raise ValueError(f"busy: expected {n} frame loads, but got {len(load)}")
     phases: list[int] = []
     for cycle_s in cycles_s:
-        grid = CycleGrid(cycle_s, 0)
-        base = [t for t in range(n) if grid.due(t, frame_ns)]
-        span = max(1, -(-grid.cycle_ns // frame_ns))  # phases 0 .. one cycle of frames
+        cycle_ns = CycleGrid(cycle_s).cycle_ns
+        base = _window_ticks(cycle_ns, frame_ns, n)
+        span = max(1, -(-cycle_ns // frame_ns))  # phases 0 .. one cycle of frames
         best: tuple[int, int, int] | None = None
         for phase in range(span):
             ticks = [(t + phase) % n for t in base]  # the window repeats: a late start wraps around
@@ -387,13 +399,11 @@ def frame_loads(grids: Sequence[CycleGrid], frame_s: float) -> list[int]:
     counts its sends of one whole window.  The grids themselves are not changed.
     """
     frame_ns = frame_ns_of(frame_s)
-    n = max(1, round(STAGGER_WINDOW_S / frame_s))
+    n = _window(frame_s)
     load = [0] * n
     for g in grids:
-        base = CycleGrid(g.cycle_ns / 1e9, 0)
-        for t in range(n):
-            if base.due(t, frame_ns):
-                load[(t + g.phase_ticks) % n] += 1
+        for t in _window_ticks(g.cycle_ns, frame_ns, n):
+            load[(t + g.phase_ticks) % n] += 1
     return load
 
 
@@ -816,6 +826,8 @@ class Codec:
         roles = {rx.role for rx in rx_by_name.values()} | {tx.role for tx in self._tx}
         self.roles: tuple[str, ...] = tuple(r for r in ROLES if r in roles)
         self._tx_by_role: dict[str, list[TxMessage]] = {r: [t for t in self._tx if t.role == r] for r in ROLES}
+        #: the messages that carry plant outputs (what :meth:`rehearse` encodes)
+        self._tx_outputs = [t for t in self._tx if t.kind == "outputs"]
         #: bit i set = i-th mapped input timed out (:attr:`input_names` order)
         self.timeout_flags: int = sum(s.bit for s in slots)
         #: names of the inputs timed out at the last :meth:`inputs` call
@@ -1061,26 +1073,21 @@ class Codec:
         self._next_due_tick = next_due
         return out
 
-    def rehearse(self, outputs: Mapping[str, float]) -> None:
-        """Encode the next output message due from ``outputs`` and keep nothing.
+    def rehearse(self) -> None:
+        """Encode the output message due next, with the values it last sent, and keep nothing.
 
         No counter, alive counter, schedule or last value changes: this only
         brings the send path's code and data into the CPU caches (the loop's
         warm-up, ``runtime.warmup_s``).
         """
-        txs = [tx for tx in self._tx if tx.kind == "outputs"]
+        txs = self._tx_outputs
         if not txs:
             return
-        tx = min(txs, key=_next_tick_of)
+        tx = min(txs, key=attrgetter("next_tick"))
         values = tx.base.copy()
         for slot in tx.slots:
-            v = outputs.get(slot.output, math.nan) / slot.factor
-            values[slot.pos] = min(max(v, slot.lo), slot.hi) if isfinite(v) else slot.last
-        try:
-            data = tx.layout.pack(values)
-        except (ValueError, OverflowError, TypeError):
-            return
-        make_frame(tx.message, data, 0.0)
+            values[slot.pos] = slot.last  # finite and in range: what the frame would fall back to
+        make_frame(tx.message, tx.layout.pack(values), 0.0)
 
     def _output_values(self, tx: TxMessage, outputs: Mapping[str, float]) -> list[float]:
         values = tx.base.copy()
@@ -1158,10 +1165,6 @@ class Codec:
             f"decode errors {c.decode_errors}, stale alive {c.stale_alive}, clamped {c.clamped}, "
             f"non-finite outputs {c.non_finite_outputs}, sent {c.sent}"
         )
-
-
-def _next_tick_of(tx: TxMessage) -> int:
-    return tx.next_tick
 
 
 def base_dir_of(source: str) -> Path:

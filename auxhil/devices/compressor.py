@@ -907,8 +907,7 @@ class Compressor(DeviceModel):
         m_d = (v_off + k) / self.v_l - (v_off - k) / self.v_r  # delivered_mass_kg
         mdot = self.n * (m_d if m_d > 0.0 else 0.0) * w_s / TWO_PI
         # stroke command
-        t_lim = u["ac_torque_limit_nm"]
-        limit = self.stroke_limit(t_lim, w_s) if t_lim < math.inf else 1.0
+        limit = self.stroke_limit(u["ac_torque_limit_nm"], w_s)
         if p.control == "external":
             duty = u["ac_duty"]
             cached = self._duty_cache

@@ -199,15 +199,13 @@ class Plant:
         t = tick * h
         w_crank, a_crank = self.belt.crank(self.belt_state, h, u["engine_speed_rpm"])
         u = u.copy()
-        for i, device in enumerate(self.devices):
-            sched = self.schedules[i]
+        for i, (device, sched, ratio, _, _) in enumerate(self._loop):
             if tick % sched.divider:
                 continue
-            ratio = self.belt.ratios[i]
             u[SHAFT_SPEED] = ratio * w_crank
             u[SHAFT_ACCEL] = ratio * a_crank
-            try:
-                device.step(t, h * sched.divider if sched.substeps == 1 else sched.step_of(h), self.states[i], u)
+            try:  # one (sub)step: enough to warm the code
+                device.step(t, sched.step_of(h), self.states[i], u)
             except (ArithmeticError, ValueError):  # the real step meets it again and guards it
                 continue
 

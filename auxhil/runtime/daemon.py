@@ -418,7 +418,7 @@ class Daemon:
         for port, role in self.buses.readers:
             port.drain(feed, now, role, record)
         self.plant.rehearse()
-        self.codec.rehearse(self.outputs)
+        self.codec.rehearse()
 
     def _ecu_send(self, tick: int) -> None:
         """Right after the wake-up, before the frame: the built-in ECU's command frames for ``tick``.

@@ -222,7 +222,7 @@ def test_rehearse_changes_nothing_the_send_path_produces(value: float) -> None:
     warmed = Codec.from_config(config, names)
     outs = {name: value for name in names}
     for tick in range(400):
-        warmed.rehearse(outs)
+        warmed.rehearse()
         a = [(r, m.arbitration_id, bytes(m.data)) for r, m in plain.frames_due(tick, H, outs, SimStatus(), 0.0)]
         b = [(r, m.arbitration_id, bytes(m.data)) for r, m in warmed.frames_due(tick, H, outs, SimStatus(), 0.0)]
         assert a == b, tick
