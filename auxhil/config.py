@@ -141,6 +141,8 @@ class InputParams:
     ac_torque_limit_nm: float | None
     #: time since the last LIN master frame, s (0 = fresh; the daemon sets it)
     alternator_lin_age_s: float
+    #: air temperature around the alternator, C (optional: files without it get a 25 C under-hood air)
+    underhood_temp_c: float = 25.0
 
     def __post_init__(self) -> None:
         c = Checks(self)

@@ -60,6 +60,10 @@ INPUTS: dict[str, Signal] = {
             "alternator_lin_age_s", "s", 0.0, _INF,
             "time since the last LIN master frame (0 offline); the regulator's LIN timeout reads it",
         ),
+        Signal(
+            "underhood_temp_c", "C", -40.0, 150.0,
+            "air temperature around the alternator (its cooling air); ISO 16750-4 engine compartment -40 to 125 C",
+        ),
     )
 }
 
@@ -86,6 +90,9 @@ OUTPUTS: dict[str, Signal] = {
         Signal("ac_cooling_capacity_w", "W", -_INF, _INF, "cooling capacity: mass flow x evaporator enthalpy rise"),
         Signal("pump_pressure_bar", "bar", -_INF, _INF, "steering pump discharge pressure"),
         Signal("pump_flow_l_min", "L/min", -_INF, _INF, "steering pump delivered flow"),
+        Signal("alt_stator_temp_c", "C", -_INF, _INF, "alternator stator (winding and core) temperature"),
+        Signal("alt_rotor_temp_c", "C", -_INF, _INF, "alternator rotor (field winding) temperature"),
+        Signal("alt_diode_temp_c", "C", -_INF, _INF, "alternator rectifier (diodes and heat sink) temperature"),
     )
 }
 

@@ -56,6 +56,7 @@ inputs:
   steering_torque_nm: 0.0        # Nm; straight ahead
   ac_torque_limit_nm: null       # Nm; null = no limit
   alternator_lin_age_s: 0.0      # s; offline runs: the LIN set point is always fresh
+  underhood_temp_c: 25.0         # C, range -40..150; estimate: room-temperature air, the ISO 8854 output-test condition
 
 # Buses the daemon opens (python-can). `auxhil run --interface/--channel` override the main bus.
 bus:
@@ -202,27 +203,52 @@ compressor:
 # Claw-pole alternator (14 V, ~150 A, 12 poles), thesis 4.2 with the corrections in docs/alternator.md.
 # The machine, its diode bridge and the DC-link capacitor; see docs/alternator.md.
 alternator:
-  poles: 12                              # -; thesis 5.2.2: typically 12 poles
-  stator_resistance_ohm: 0.02            # ohm per phase; estimate: 15-30 mOhm (hot) for 14 V 100-150 A claw-pole stators
-  stator_leakage_inductance_h: 1.0e-5    # H; estimate: with L_ms gives L = L_ls + 3/2 L_ms = 70 uH, ~150 A at 6000 rotor rpm
-  stator_magnetizing_inductance_h: 4.0e-5  # H; estimate: see stator_leakage_inductance_h
-  rotor_resistance_ohm: 2.0              # ohm; estimate: 1.8-2.8 ohm field windings, ~7 A at 14 V (inputs.alternator_exc_limit_a 7.5 A)
-  rotor_leakage_inductance_h: 0.05       # H; estimate: L_r = 0.25 H, field time constant L_r/R_r = 125 ms (typ. 0.1-0.2 s)
-  rotor_magnetizing_inductance_h: 0.2    # H; estimate: see rotor_leakage_inductance_h
-  coupling_coefficient: 0.62             # -; estimate: L_sr = k sqrt(L_mr L_ms) = 1.75 mH, cut-in ~1170 rotor rpm at full field
-  diode_forward_drop_v: 0.8              # V; data sheet: automotive press-fit rectifier diodes ~0.8-1.0 V at rated current
-  freewheel_diode_drop_v: 0.7            # V; estimate: silicon freewheeling diode in the regulator
-  dc_link_capacitance_f: 1.0e-3          # F; estimate: suppression capacitor plus ECU input capacitance on B+ (thesis 4.2.3 further work)
-  friction_torque_nm: 0.1                # Nm; estimate: bearings and brushes, ~60 W at 6000 rotor rpm
-  friction_smoothing_rad_s: 1.0          # rad/s; estimate: friction builds up over the first rad/s (no jump at standstill)
-  windage_coefficient_nm_s2: 6.0e-7      # Nm s^2/rad^2; estimate: fan windage ~150 W at 6000 rotor rpm
+  poles: 12                              # -, even, [2, 48]; thesis 5.2.2: typically 12 poles
+  stator_resistance_ohm: 0.02            # ohm per phase at alternator.thermal.reference_temp_c, [1e-4, 1]; estimate: 15-30 mOhm for 14 V 100-150 A claw-pole stators
+  stator_leakage_inductance_h: 1.0e-5    # H, [0, 0.01]; estimate: with L_ms gives L = L_ls + 3/2 L_ms = 70 uH, ~150 A at 6000 rotor rpm
+  stator_magnetizing_inductance_h: 4.0e-5  # H, [1e-7, 0.01]; estimate: see stator_leakage_inductance_h
+  rotor_resistance_ohm: 2.0              # ohm at alternator.thermal.reference_temp_c, [0.1, 50]; estimate: 1.8-2.8 ohm field windings, ~7 A at 14 V cold
+  rotor_leakage_inductance_h: 0.05       # H, [0, 10]; estimate: L_r = 0.25 H, field time constant L_r/R_r = 125 ms (typ. 0.1-0.2 s)
+  rotor_magnetizing_inductance_h: 0.2    # H, [1e-3, 10]; estimate: see rotor_leakage_inductance_h
+  coupling_coefficient: 1.0              # -, (0, 1]; estimate: the magnetizing inductances share one flux path (leakage is apart): L_sr = sqrt(L_mr L_ms) = 2.83 mH unsaturated
+  field_saturation_current_a: 4.5        # A, [0.1, 50] or null = linear; estimate: knee of psi = L_sr i_f / (1 + (i_f/i_sat)^n)^(1/n), 12.25 mWb at 7 A (cut-in ~1170 rotor rpm at full field)
+  field_saturation_exponent: 4.0         # -, [1, 20]; estimate: a no-load curve bending over 3-6 A of field current
+  diode_forward_drop_v: 0.8              # V, [0, 3]; data sheet: automotive press-fit rectifier diodes ~0.8-1.0 V at rated current
+  freewheel_diode_drop_v: 0.7            # V, [0, 3]; estimate: silicon freewheeling diode in the regulator
+  dc_link_capacitance_f: 1.0e-3          # F, [1e-7, 10]; estimate: suppression capacitor plus ECU input capacitance on B+ (thesis 4.2.3 further work)
+  friction_torque_nm: 0.1                # Nm, [0, 5]; estimate: bearings and brushes, ~60 W at 6000 rotor rpm
+  friction_smoothing_rad_s: 1.0          # rad/s, [1e-3, 100]; estimate: friction builds up over the first rad/s (no jump at standstill)
+  windage_coefficient_nm_s2: 6.0e-7      # Nm s^2/rad^2, [0, 1e-4]; estimate: fan windage ~150 W at 6000 rotor rpm
   inertia_kg_m2: 0.0025                  # kg m^2, range 0-0.1; estimate: claw-pole rotor, fan and pulley of a 150 A machine
-  mil_max_step_s: 1.6e-4                 # s; thesis 5.2.2: 0.15 ms for 1 rad at 6600 rad/s; 10 substeps per 1.6 ms frame
-  hil_map_points_a: 40                   # -; estimate: bridge map points along a = omega psi / V' (within 1% of mil, tests)
-  hil_map_points_b: 7                    # -; estimate: bridge map points along b = R / (omega L)
-  hil_map_steps_per_period: 120          # -; estimate: 3 deg steps with in-step diode events: within 0.3% of converged
-  hil_map_min_dc_voltage_v: 8.0          # V; estimate: lowest B+ voltage (plus diode drops) the map spans
+  mil_max_step_s: 1.6e-4                 # s, [1e-7, 1e-3]; thesis 5.2.2: 0.15 ms for 1 rad at 6600 rad/s; 10 substeps per 1.6 ms frame
+  hil_map_points_a: 40                   # -, [8, 200]; estimate: bridge map points along a = omega psi / V' (within 1% of mil, tests)
+  hil_map_points_b: 7                    # -, [2, 50]; estimate: bridge map points along b = R / (omega L)
+  hil_map_steps_per_period: 120          # -, [36, 2000]; estimate: 3 deg steps with in-step diode events: within 0.3% of converged
+  hil_map_min_dc_voltage_v: 8.0          # V, [1, 30]; estimate: lowest B+ voltage (plus diode drops) the map spans
   zener_clamp_v: 0.0                     # V; data sheet: Zener rectifiers clamp at 24-32 V in 12 V systems (ISO 16750-2 Test B); 0 = plain diodes, else [16, 60]
+  losses:                                # iron and stray load losses, braking torques on the shaft (docs/alternator.md); estimate: the values below, each with its source
+    stator_turns_per_phase: 20.0         # -, [1, 200]; estimate: psi / N = 0.6 mWb, one pole's flux of a 95 mm bore, 30 mm stack stator at 0.8 T in the gap
+    core_area_m2: 3.8e-4                 # m^2, [1e-5, 0.01]; estimate: 3 teeth of 4.2 mm x 30 mm under a pole: full field (12.25 mWb) gives 1.6 T
+    core_mass_kg: 1.0                    # kg, [0, 20]; estimate: 130 / 95 mm x 30 mm stator lamination stack less its slots
+    hysteresis_coefficient_w_kg_hz: 0.05 # W/(kg Hz T^alpha), [0, 1]; data sheet: EN 10106 M800-50A (<= 8 W/kg at 1.5 T, 50 Hz), ~80 % of it hysteresis
+    steinmetz_exponent: 2.0              # -, [1, 3]; Bertotti 1998 (Hysteresis in Magnetism, ch. 12): 1.6-2.2 for non-oriented steel near 1.5 T
+    eddy_coefficient_w_kg_hz2: 2.2e-4    # W/(kg Hz^2 T^2), [0, 0.01]; Bertotti 1998: classical pi^2 d^2 sigma / (6 rho), 0.5 mm, 4 MS/m, 7650 kg/m^3
+    stray_loss_coefficient_ohm_s: 5.7e-7 # ohm s, [0, 1e-4]; IEC 60034-2-1 (2014): assigned additional load losses ~2.3 % of the input of a 2 kW machine (~90 W at 6000 rpm, 150 A)
+  thermal:                               # lumped stator / rotor / rectifier nodes, fan cooled (docs/alternator.md); estimate: the values below, each with its source
+    reference_temp_c: 20.0               # C, [-40, 200]; IEC 60028: resistances of copper are given at 20 C
+    copper_temp_coefficient_per_k: 0.00393  # 1/K, [0, 0.01]; IEC 60028: annealed copper at 20 C
+    initial_temp_c: 25.0                 # C, [-40, 200]; estimate: a cold machine at the default under-hood air
+    stator_heat_capacity_j_k: 650.0      # J/K, [10, 1e5]; estimate: 1.0 kg steel x 460 + 0.5 kg copper x 385
+    rotor_heat_capacity_j_k: 800.0       # J/K, [10, 1e5]; estimate: 1.6 kg claw steel x 460 + 0.2 kg copper x 385
+    diode_heat_capacity_j_k: 180.0       # J/K, [1, 1e5]; estimate: 0.2 kg aluminium heat sink x 900
+    stator_still_conductance_w_k: 1.0    # W/K, [0, 1000]; estimate: natural convection of the housing at standstill
+    stator_fan_conductance_w_k: 11.0     # W/K at fan_reference_speed_rpm, [0, 1000]; estimate: the stator settles ~105 K over ambient at full load, 6000 rpm (insulation class H: 180 C)
+    rotor_still_conductance_w_k: 0.3     # W/K, [0, 1000]; estimate: through the shaft and bearings
+    rotor_fan_conductance_w_k: 0.9       # W/K at fan_reference_speed_rpm, [0, 1000]; estimate: the field winding settles ~80 K over ambient at full load, 6000 rpm
+    diode_still_conductance_w_k: 0.5     # W/K, [0, 1000]; estimate: natural convection of the heat sink
+    diode_fan_conductance_w_k: 2.0       # W/K at fan_reference_speed_rpm, [0, 1000]; estimate: the diodes settle ~90 K over ambient at 150 A (press-fit diodes: junction 200 C max)
+    stator_rotor_conductance_w_k: 1.0    # W/K, [0, 1000]; estimate: conduction and convection across the 0.35 mm air gap
+    fan_reference_speed_rpm: 6000.0      # rpm, [100, 30000]; estimate: the rated point of the data sheets' hot output
 
 # The LIN regulator (thesis 2.2.4, 5.2.2); LIN semantics in docs/alternator.md.
 regulator:

@@ -85,6 +85,7 @@ def _bench_inputs(model: AlternatorModel, rotor_rpm: float) -> dict[str, float]:
             "electrical_load_w": 1200.0,
             "alternator_setpoint_v": 14.3,
             "alternator_exc_limit_a": 8.0,
+            "underhood_temp_c": 25.0,
             SHAFT_SPEED: rotor_rpm * RPM_TO_RAD_S,
             SHAFT_ACCEL: 0.0,
         }

@@ -78,47 +78,61 @@ class FaultedAlternatorModel(AlternatorModel):
         w = u[SHAFT_SPEED]
         w = w if w > 0.0 else 0.0
         e_batt = source_voltage(p.battery, x.battery)
+        r_s = mp.stator_resistance_at(x.t_stator)
+        r_f = mp.rotor_resistance_at(x.t_rotor)
         reg_u = RegulatorInputs(
             x.v_dc, x.i_f, w, u["alternator_setpoint_v"], u["alternator_lrc_s"], u["alternator_exc_limit_a"],
-            u["alternator_lin_age_s"], u["alternator_lrc_cutoff_rpm"],
+            u["alternator_lin_age_s"], u["alternator_lrc_cutoff_rpm"], r_f,
         )
         reg, reg_y = self._regulator.step(x.regulator, h, reg_u)
         duty = 1.0 if f.full_field else reg_y.duty
         duty = 0.0 if f.field_open else duty
-        psi = mp.mutual_inductance_h * x.i_f
+        psi = mp.flux_linkage_wb(x.i_f)
         in_cycle = self.fidelity == "mil" or f.bridge_faulted
         if self.fidelity == "mil":
             on, pwm_period, pwm_duty = self._pwm_on_fraction(t, h, x, duty)
         else:
             on, pwm_period, pwm_duty = duty, x.pwm_period, duty
-        i_f_next = field_step(x.i_f, h, on, x.v_dc, mp)
+        i_f_next = field_step(x.i_f, h, on, x.v_dc, mp, r_f)
         i_supply = on * 0.5 * (x.i_f + i_f_next)
         if in_cycle:
             omega_e = mp.pole_pairs * w
             r = stator_step(
                 x.i_a, x.i_b, x.i_c, x.theta, omega_e, psi, x.v_dc, h,
-                mp.stator_resistance_ohm, mp.phase_inductance_h, mp.diode_forward_drop_v, self._bridge_topology,
+                r_s, mp.phase_inductance_h, mp.diode_forward_drop_v, self._bridge_topology,
             )
             i_a, i_b, i_c = r.i_a, r.i_b, r.i_c
             theta = (x.theta + omega_e * h) % TWO_PI
             i_bridge = r.i_dc
             torque_em = mp.pole_pairs * psi * r.sin_current
+            current_sq = r.current_sq
             v_next, i_load_next, i_batt = self._node(h, x.v_dc, lambda _v: (i_bridge, 0.0), i_supply,
                                                      u["electrical_load_w"], e_batt)
         else:
             averager = self._averager
             assert averager is not None
-            v_next, i_load_next, i_batt = self._node(h, x.v_dc, lambda v: _bridge_at(averager, w, psi, v),
+            v_next, i_load_next, i_batt = self._node(h, x.v_dc, lambda v: _bridge_at(averager, w, psi, v, r_s),
                                                      i_supply, u["electrical_load_w"], e_batt)
-            i_bridge, p_cu, _ = averager.average(w, psi, v_next)  # the bridge at the solved voltage
+            i_bridge, p_cu, _ = averager.average(w, psi, v_next, r_s)  # the bridge at the solved voltage
+            current_sq = p_cu / r_s
             torque_em = ((v_next + self._vd2) * i_bridge + p_cu) / w if w > 0.0 else 0.0
             i_a = i_b = i_c = theta = 0.0
         bat = x.battery
         bat = _BatteryState(bat.soc, bat.v_rc, bat.charge_c + i_batt * h, bat.elapsed_s + h)
         if round(t / h) % self.battery_schedule(h).divider == 0:
             bat = slow_step(p.battery, bat)
-        torque = torque_em + mp.friction_torque(w)
-        state = AlternatorState(i_f_next, i_a, i_b, i_c, theta, v_next, pwm_period, pwm_duty, reg, bat)
+        friction_nm = mp.friction_torque(w)
+        t_fe, t_st = self._iron.torques(w, psi, current_sq)
+        torque = torque_em + friction_nm + t_fe + t_st
+        p_cu = r_s * current_sq
+        p_fcu = r_f * x.i_f * x.i_f
+        p_diode = self._vd2 * i_bridge
+        t_s, t_r, t_d = x.t_stator, x.t_rotor, x.t_diode
+        if self._network is not None:
+            t_s, t_r, t_d, _ = self._network.step(
+                t_s, t_r, t_d, h, w, u["underhood_temp_c"], p_cu + (t_fe + t_st) * w, p_fcu, p_diode
+            )
+        state = AlternatorState(i_f_next, i_a, i_b, i_c, theta, v_next, pwm_period, pwm_duty, reg, bat, t_s, t_r, t_d)
         y = {
             "alt_torque_nm": torque,
             "alt_current_a": i_bridge - i_supply,
@@ -128,6 +142,9 @@ class FaultedAlternatorModel(AlternatorModel):
             "battery_voltage_v": v_next if f.battery_connected else source_voltage(p.battery, bat),
             "battery_current_a": i_batt,
             "battery_soc": bat.soc,
+            "alt_stator_temp_c": t_s,
+            "alt_rotor_temp_c": t_r,
+            "alt_diode_temp_c": t_d,
             "alt_flag_electrical": reg_y.flag_electrical,
             "alt_flag_mechanical": reg_y.flag_mechanical,
             "alt_flag_lin_timeout": reg_y.flag_lin_timeout,
@@ -135,6 +152,12 @@ class FaultedAlternatorModel(AlternatorModel):
             "alt_setpoint_clamps": float(reg.clamps),
             "alt_setpoint_active_v": reg_y.setpoint_v,
             "alt_load_current_a": i_load_next,
+            "alt_stator_copper_loss_w": p_cu,
+            "alt_field_copper_loss_w": p_fcu,
+            "alt_iron_loss_w": t_fe * w,
+            "alt_stray_loss_w": t_st * w,
+            "alt_rectifier_loss_w": p_diode,
+            "alt_mechanical_loss_w": friction_nm * w,
         }
         return state, y
 
@@ -199,8 +222,8 @@ def _bracketed_newton(residual: Callable[[float], tuple[float, float]], v: float
     return x
 
 
-def _bridge_at(averager: CycleAverager, w: float, psi: float, v: float) -> tuple[float, float]:
-    i_br, _, g_br = averager.average(w, psi, v)
+def _bridge_at(averager: CycleAverager, w: float, psi: float, v: float, r_s: float) -> tuple[float, float]:
+    i_br, _, g_br = averager.average(w, psi, v, r_s)
     return i_br, g_br
 
 

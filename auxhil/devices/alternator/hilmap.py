@@ -25,9 +25,18 @@ Each grid point is the periodic steady state of :func:`.stator.stator_step`
 found by Newton's method on the sixth-period map (the bridge repeats every
 60 electrical degrees with the phases relabelled and the signs flipped).
 
+**Temperature.**  A winding's resistance follows its temperature
+(:mod:`.thermal`).  ``R_s`` enters the map only through ``b`` and the
+``R_s (psi/L)^2`` scale of the copper loss, so a hot stator is a move along
+the map's own ``b`` axis: the grid spans ``b`` for ``R_s`` from
+``MAP_TEMP_RANGE_C``'s coldest to its hottest winding, and the per-step
+lookup takes the present ``R_s`` (nothing is regenerated, nothing is
+corrected).
+
 **Regeneration.**  The grid's extent follows the parameters (the largest
-rotor speed, the largest flux linkage ``L_sr V_max / R_r``, the smallest DC
-voltage, ``R_s`` and ``L``), rounded outwards to powers of two so that small
+rotor speed, the largest flux linkage ``psi(V_max / R_r)`` of the coldest
+field winding, the smallest DC voltage, ``R_s`` over the temperature range
+and ``L``), rounded outwards to powers of two so that small
 parameter changes reuse a map; the map is cached in memory by the tuple of
 grid bounds, sizes and integration resolution (its "parameter hash").  A
 parameter set that needs a wider grid, or a different resolution, gets a new
@@ -55,6 +64,9 @@ A_CUT_IN = 1.0 / math.sqrt(3.0)
 
 #: highest field-supply voltage the map's flux range assumes, V
 _FIELD_VOLTAGE_MAX_V = 18.0
+
+#: winding temperatures the map's ``b`` axis spans, C (beyond them ``b`` is held at the grid's edge)
+MAP_TEMP_RANGE_C = (-40.0, 250.0)
 
 
 @dataclass(frozen=True)
@@ -209,13 +221,15 @@ def periodic_point(
 def map_key(p: MachineParams, omega_m_max: float) -> tuple[float | int, ...]:
     """The grid a parameter set needs, rounded outwards: the map's cache key."""
     L = p.phase_inductance_h
-    R = p.stator_resistance_ohm
+    cold, hot = MAP_TEMP_RANGE_C
+    r_lo = p.stator_resistance_at(cold)
+    r_hi = p.stator_resistance_at(hot)
     omega_e_max = p.pole_pairs * omega_m_max
-    psi_max = p.mutual_inductance_h * _FIELD_VOLTAGE_MAX_V / p.rotor_resistance_ohm
+    psi_max = p.flux_linkage_wb(_FIELD_VOLTAGE_MAX_V / p.rotor_resistance_at(cold))
     v_min = p.hil_map_min_dc_voltage_v
     a_max = max(2.0 * A_CUT_IN, omega_e_max * psi_max / v_min)
-    b_lo = R / (omega_e_max * L)
-    b_hi = max(2.0 * b_lo, R * psi_max / (A_CUT_IN * v_min * L))
+    b_lo = r_lo / (omega_e_max * L)
+    b_hi = max(2.0 * b_lo, r_hi * psi_max / (A_CUT_IN * v_min * L))
     x_max = math.ceil(2.0 * math.log(a_max / A_CUT_IN)) / 2.0
     y_lo = math.floor(math.log2(b_lo))
     y_hi = math.ceil(math.log2(b_hi))
@@ -291,15 +305,14 @@ class CycleAverager:
         self._pole_pairs = p.pole_pairs
         self._vd2 = 2.0 * p.diode_forward_drop_v
         self._L = p.phase_inductance_h
-        self._R = p.stator_resistance_ohm
         self._x_step = bmap.x_step
         self._cells = bmap.cells
-        #: memo (omega_e, j, fy): the b-axis cell and fraction depend on the speed alone,
-        #: which the real-time frame often holds (an engine speed held between CAN frames)
-        self._b_axis: tuple[float, int, float] = (math.nan, 0, 0.0)
+        #: memo (omega_e, R, j, fy): the b-axis cell and fraction depend on the speed and the (slowly
+        #: warming) phase resistance alone; the real-time frame often holds the speed between CAN frames
+        self._b_axis: tuple[float, float, int, float] = (math.nan, math.nan, 0, 0.0)
 
-    def average(self, omega_m: float, psi: float, v_dc: float) -> tuple[float, float, float]:
-        """Cycle-mean ``(I_dc, P_cu, dI_dc/dV_dc)`` at rotor speed, flux linkage and DC voltage.
+    def average(self, omega_m: float, psi: float, v_dc: float, R: float) -> tuple[float, float, float]:
+        """Cycle-mean ``(I_dc, P_cu, dI_dc/dV_dc)`` at rotor speed, flux linkage, DC voltage and phase resistance.
 
         (A method rather than ``__call__``: CPython calls a plain method faster.)
         """
@@ -311,13 +324,12 @@ class CycleAverager:
         a = omega_e * psi / v_b
         if a <= A_CUT_IN:
             return 0.0, 0.0, 0.0
-        R = self._R
-        # -- BridgeMap.lookup(a, b), inline; the b axis first (memoised on the speed)
+        # -- BridgeMap.lookup(a, b), inline; the b axis first (memoised on the speed and resistance)
         b_axis = self._b_axis
-        if b_axis[0] != omega_e:
-            b_axis = (omega_e, *self.bmap.b_cell(R / (omega_e * L)))
+        if b_axis[0] != omega_e or b_axis[1] != R:
+            b_axis = (omega_e, R, *self.bmap.b_cell(R / (omega_e * L)))
             self._b_axis = b_axis
-        _, j, fy = b_axis
+        _, _, j, fy = b_axis
         i, fx, outside, sq = self.bmap.a_cell(a)
         x_step = self._x_step
         g00, dg0, g10, dg1, h00, dh0, h10, dh1 = self._cells[i][j]
@@ -336,23 +348,29 @@ class CycleAverager:
 
 
 def cycle_average(
-    bmap: BridgeMap, p: MachineParams, omega_m: float, psi: float, v_dc: float
+    bmap: BridgeMap, p: MachineParams, omega_m: float, psi: float, v_dc: float, R: float | None = None
 ) -> tuple[float, float, float]:
     """Cycle-mean ``(I_dc, P_cu, dI_dc/dV_dc)`` at rotor speed, flux linkage and DC voltage.
 
     ``I_dc = psi/L G(a, b)``, ``P_cu = R_s (psi/L)^2 H(a, b)`` with
     ``a = omega_e psi / (V_dc + 2 V_d)``, ``b = R_s / (omega_e L)``; zero below
-    cut-in.  (A one-off evaluation; a model keeps a :class:`CycleAverager`.)
+    cut-in.  ``R``: the phase resistance at the winding's temperature (default:
+    as given).  (A one-off evaluation; a model keeps a :class:`CycleAverager`.)
     """
-    return CycleAverager(bmap, p).average(omega_m, psi, v_dc)
+    return CycleAverager(bmap, p).average(omega_m, psi, v_dc, p.stator_resistance_ohm if R is None else R)
 
 
-def hil_steady_cycle(bmap: BridgeMap, p: MachineParams, omega_m: float, i_f: float, v_dc: float) -> SteadyCycle:
+def hil_steady_cycle(
+    bmap: BridgeMap, p: MachineParams, omega_m: float, i_f: float, v_dc: float, stator_temp_c: float | None = None
+) -> SteadyCycle:
     """The hil model's cycle averages at a fixed operating point (compare :func:`.machine.mil_steady_cycle`).
 
-    The torque is taken from power: ``T_em omega_m = (V_dc + 2 V_d) I_dc + P_cu``.
+    The torque is taken from power: ``T_em omega_m = (V_dc + 2 V_d) I_dc + P_cu``; the iron and
+    stray load losses are added to it.  ``stator_temp_c``: the winding's temperature (default: the initial one).
     """
-    i_dc, p_cu, _ = cycle_average(bmap, p, omega_m, p.flux_linkage_wb(i_f), v_dc)
+    R = p.stator_resistance_at(p.initial_temp_c if stator_temp_c is None else stator_temp_c)
+    psi = p.flux_linkage_wb(i_f)
+    i_dc, p_cu, _ = cycle_average(bmap, p, omega_m, psi, v_dc, R)
     p_diode = 2.0 * p.diode_forward_drop_v * i_dc
     p_dc = v_dc * i_dc
     t_em = (p_dc + p_diode + p_cu) / omega_m if omega_m > 0.0 else 0.0
@@ -366,11 +384,14 @@ def hil_steady_cycle(bmap: BridgeMap, p: MachineParams, omega_m: float, i_f: flo
         omega_m=omega_m,
         torque_trace=np.full(1, t_em),
         trace_step_s=0.0,
+        iron_loss_w=p.iron_loss_w(omega_m, psi),
+        stray_loss_w=p.stray_loss_w(omega_m, p_cu / R),
     )
 
 
 __all__ = [
     "A_CUT_IN",
+    "MAP_TEMP_RANGE_C",
     "TWO_PI",
     "BridgeMap",
     "CycleAverager",

@@ -22,7 +22,13 @@ Thesis 4.2 with two corrections (docs/alternator.md):
   as ``P/2 psi sum sin(theta - phi_k) i_k`` so that nothing divides by the
   speed; ``T_em omega_m = P_dc + copper + diode losses`` by construction;
 * friction (bearings, brushes) ``T_f0 tanh(omega_m / omega_s)`` and fan
-  windage ``k_w omega_m^2``.
+  windage ``k_w omega_m^2``;
+* magnetic saturation of the claw poles (optional,
+  ``field_saturation_current_a``): ``psi = L_sr i_f / (1 + (i_f / i_sat)^n)^(1/n)``,
+  linear (slope ``L_sr``) at small field currents and bending towards
+  ``L_sr i_sat`` above ``i_sat``;
+* iron and stray load losses (:mod:`.losses`, section ``alternator.losses``) and
+  the winding temperatures (:mod:`.thermal`, section ``alternator.thermal``).
 
 The transformer voltage of (4.28) (a changing field current) is left out, as
 the thesis does for steady operation: the field circuit and the stator
@@ -39,8 +45,28 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from auxhil.devices.alternator.losses import LossParams, iron_loss_w
 from auxhil.devices.alternator.stator import TWO_PI, StatorStep, stator_step
+from auxhil.devices.alternator.thermal import ThermalParams
 from auxhil.params import MAX_ROTOR_INERTIA_KG_M2, Checks
+
+#: physical ranges of the machine's parameters (checked in ``__post_init__``; documented in default.yaml)
+RANGES: dict[str, tuple[float, float]] = {
+    "stator_resistance_ohm": (1e-4, 1.0),
+    "stator_leakage_inductance_h": (0.0, 1e-2),
+    "stator_magnetizing_inductance_h": (1e-7, 1e-2),
+    "rotor_resistance_ohm": (0.1, 50.0),
+    "rotor_leakage_inductance_h": (0.0, 10.0),
+    "rotor_magnetizing_inductance_h": (1e-3, 10.0),
+    "diode_forward_drop_v": (0.0, 3.0),
+    "freewheel_diode_drop_v": (0.0, 3.0),
+    "dc_link_capacitance_f": (1e-7, 10.0),
+    "friction_torque_nm": (0.0, 5.0),
+    "friction_smoothing_rad_s": (1e-3, 100.0),
+    "windage_coefficient_nm_s2": (0.0, 1e-4),
+    "hil_map_min_dc_voltage_v": (1.0, 30.0),
+    "field_saturation_exponent": (1.0, 20.0),
+}
 
 __all__ = ["TWO_PI", "MachineParams", "StatorStep", "SteadyCycle", "field_step", "mil_steady_cycle", "stator_step"]
 
@@ -92,19 +118,29 @@ class MachineParams:
     #: Zener breakdown voltage of a Zener-diode bridge (load-dump protection, ISO 16750-2 Test B), V; 0 = plain
     #: diodes.  Range 0 or [16, 60]; source: Zener rectifier data sheets (12 V systems: 24-32 V)
     zener_clamp_v: float = 0.0
+    #: field current i_sat above which the claw poles saturate, A; None = linear magnetics. Range [0.1, 50];
+    #: estimate: the knee of a 14 V claw-pole's no-load curve lies at 60-70 % of the full field current
+    field_saturation_current_a: float | None = None
+    #: sharpness n of the saturation knee, -; range [1, 20]; estimate: 4 gives the no-load curve's bend
+    field_saturation_exponent: float = 4.0
+    #: iron and stray load losses (section ``alternator.losses``); None = none
+    losses: LossParams | None = None
+    #: thermal network and copper temperature coefficient (section ``alternator.thermal``); None = every
+    #: winding held at its given resistance and the temperatures at 20 C
+    thermal: ThermalParams | None = None
 
     def __post_init__(self) -> None:
         c = Checks(self)
-        c.check("poles", isinstance(self.poles, int) and self.poles >= 2 and self.poles % 2 == 0,
-                "an even integer >= 2")
-        for name in ("stator_resistance_ohm", "stator_leakage_inductance_h", "stator_magnetizing_inductance_h",
-                     "rotor_resistance_ohm", "rotor_magnetizing_inductance_h", "dc_link_capacitance_f",
-                     "friction_smoothing_rad_s", "hil_map_min_dc_voltage_v"):
-            c.positive(name)
-        for name in ("rotor_leakage_inductance_h", "diode_forward_drop_v", "freewheel_diode_drop_v",
-                     "friction_torque_nm", "windage_coefficient_nm_s2"):
-            c.non_negative(name)
+        c.check("poles", isinstance(self.poles, int) and 2 <= self.poles <= 48 and self.poles % 2 == 0,
+                "an even integer in [2, 48]")
+        for name, (low, high) in RANGES.items():
+            c.in_range(name, low, high)
         c.in_range("inertia_kg_m2", 0.0, MAX_ROTOR_INERTIA_KG_M2)
+        c.check("field_saturation_current_a",
+                self.field_saturation_current_a is None
+                or (isinstance(self.field_saturation_current_a, (int, float))
+                    and 0.1 <= self.field_saturation_current_a <= 50.0),
+                "null (linear) or a number in [0.1, 50]")
         c.in_range("coupling_coefficient", 0.0, 1.0, low_open=True)
         c.in_range("mil_max_step_s", 1e-7, 1e-3)
         c.check("zener_clamp_v", self.zener_clamp_v == 0.0 or 16.0 <= self.zener_clamp_v <= 60.0,
@@ -141,8 +177,41 @@ class MachineParams:
         )
 
     def flux_linkage_wb(self, i_f: float) -> float:
-        """Peak rotor flux linkage of a phase ``psi = L_sr i_f``, Wb."""
-        return self.mutual_inductance_h * i_f
+        """Peak rotor flux linkage of a phase ``psi = L_sr i_f / (1 + (i_f / i_sat)^n)^(1/n)``, Wb
+        (``L_sr i_f`` without saturation)."""
+        linear = self.mutual_inductance_h * i_f
+        i_sat = self.field_saturation_current_a
+        if i_sat is None or not i_f > 0.0:
+            return linear
+        n = self.field_saturation_exponent
+        return linear / (1.0 + (i_f / i_sat) ** n) ** (1.0 / n)
+
+    def stator_resistance_at(self, temp_c: float) -> float:
+        """Phase resistance at a winding temperature, ohm (the given value without a thermal section)."""
+        t = self.thermal
+        return self.stator_resistance_ohm if t is None else t.resistance(self.stator_resistance_ohm, temp_c)
+
+    def rotor_resistance_at(self, temp_c: float) -> float:
+        """Field winding resistance at a winding temperature, ohm (the given value without a thermal section)."""
+        t = self.thermal
+        return self.rotor_resistance_ohm if t is None else t.resistance(self.rotor_resistance_ohm, temp_c)
+
+    @property
+    def initial_temp_c(self) -> float:
+        """Temperature of the nodes at t = 0, C (the resistances' reference without a thermal section)."""
+        return 20.0 if self.thermal is None else self.thermal.initial_temp_c
+
+    def iron_loss_w(self, omega_m: float, psi: float) -> float:
+        """Iron loss at rotor speed and flux linkage, W (0 without a losses section)."""
+        if self.losses is None:
+            return 0.0
+        return iron_loss_w(self.losses, self.pole_pairs, self.friction_smoothing_rad_s, omega_m, psi)
+
+    def stray_loss_w(self, omega_m: float, current_sq: float) -> float:
+        """Stray load loss ``k_st omega_e <sum i^2>``, W (0 without a losses section)."""
+        if self.losses is None:
+            return 0.0
+        return self.losses.stray_loss_coefficient_ohm_s * self.pole_pairs * omega_m * current_sq
 
     def friction_torque(self, omega_m: float) -> float:
         """Friction and windage torque at rotor speed ``omega_m`` (rad/s), Nm."""
@@ -152,16 +221,20 @@ class MachineParams:
         )
 
 
-def field_step(i_f: float, h: float, on_fraction: float, v_supply: float, p: MachineParams) -> float:
+def field_step(
+    i_f: float, h: float, on_fraction: float, v_supply: float, p: MachineParams, r_field: float | None = None
+) -> float:
     """Field current after ``h`` with the switch on for ``on_fraction`` of the step.
 
     While off, a positive current freewheels through the diode (``-V_fw``); the
     current never goes negative (the diode blocks).  Explicit Euler (thesis 3.2).
+    ``r_field``: the winding's resistance at its temperature (default: as given).
     """
+    r = p.rotor_resistance_ohm if r_field is None else r_field
     u = on_fraction * v_supply
     if i_f > 0.0:
         u -= (1.0 - on_fraction) * p.freewheel_diode_drop_v
-    i_next = i_f + h * (u - p.rotor_resistance_ohm * i_f) / p.rotor_inductance_h
+    i_next = i_f + h * (u - r * i_f) / p.rotor_inductance_h
     return i_next if i_next > 0.0 else 0.0
 
 
@@ -187,11 +260,16 @@ class SteadyCycle:
     torque_trace: np.ndarray
     #: step of the trace, s
     trace_step_s: float
+    #: mean iron loss, W (drawn from the shaft)
+    iron_loss_w: float = 0.0
+    #: mean stray load loss, W (drawn from the shaft)
+    stray_loss_w: float = 0.0
 
     @property
     def torque_nm(self) -> float:
-        """Mean shaft torque (electromagnetic plus friction), Nm."""
-        return self.torque_em_nm + self.torque_friction_nm
+        """Mean shaft torque (electromagnetic, friction, iron and stray losses), Nm."""
+        loss = (self.iron_loss_w + self.stray_loss_w) / self.omega_m if self.omega_m > 0.0 else 0.0
+        return self.torque_em_nm + self.torque_friction_nm + loss
 
 
 def mil_steady_cycle(
@@ -202,22 +280,24 @@ def mil_steady_cycle(
     h: float,
     settle_s: float | None = None,
     periods: int = 2,
+    stator_temp_c: float | None = None,
 ) -> SteadyCycle:
     """Run the in-cycle stator at fixed speed, field current and DC voltage, then average.
 
     Settles for ``settle_s`` (default: six stator time constants) and averages
-    over ``periods`` whole electrical periods.  A tool for tests, maps and
-    benchmarks; the device model itself steps :func:`stator_step`.
+    over ``periods`` whole electrical periods.  ``stator_temp_c``: the
+    winding's temperature (default: the initial one).  A tool for tests, maps
+    and benchmarks; the device model itself steps :func:`stator_step`.
     """
     omega_e = p.pole_pairs * omega_m
     psi = p.flux_linkage_wb(i_f)
-    tau = p.phase_inductance_h / p.stator_resistance_ohm
+    R = p.stator_resistance_at(p.initial_temp_c if stator_temp_c is None else stator_temp_c)
+    tau = p.phase_inductance_h / R
     settle = 6.0 * tau if settle_s is None else settle_s
     period = TWO_PI / omega_e
     n_settle = math.ceil(settle / h)
     n_avg = max(1, round(periods * period / h))
     h_avg = periods * period / n_avg  # whole periods exactly
-    R = p.stator_resistance_ohm
     L = p.phase_inductance_h
     vd = p.diode_forward_drop_v
     ia = ib = ic = 0.0
@@ -240,10 +320,12 @@ def mil_steady_cycle(
         torque_em_nm=float(trace.mean()),
         torque_friction_nm=p.friction_torque(omega_m),
         i_dc_a=i_dc,
-        copper_loss_w=p.stator_resistance_ohm * sum_sq / n_avg,
+        copper_loss_w=R * sum_sq / n_avg,
         diode_loss_w=2.0 * p.diode_forward_drop_v * i_dc,
         dc_power_w=v_dc * i_dc,
         omega_m=omega_m,
         torque_trace=trace,
         trace_step_s=h_avg,
+        iron_loss_w=p.iron_loss_w(omega_m, psi),
+        stray_loss_w=p.stray_loss_w(omega_m, sum_sq / n_avg),
     )

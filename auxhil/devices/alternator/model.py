@@ -27,7 +27,11 @@ Fidelities:
 
 Both step the battery's slow states every ``battery.step_s`` (a
 :class:`~auxhil.plant.base.MultiRate` divider of the base step) with the
-charge counted at every step.
+charge counted at every step, and both take the iron and stray load losses
+(:mod:`.losses`) as braking torques and step the stator, rotor and rectifier
+temperatures (:mod:`.thermal`) at every step, from which the stator and field
+resistances follow.  In hil the phase resistance moves the map's ``b``
+coordinate (:mod:`.hilmap`).
 """
 
 from __future__ import annotations
@@ -46,6 +50,7 @@ from auxhil.devices.alternator.battery import (
 )
 from auxhil.devices.alternator.hilmap import BridgeMap, CycleAverager
 from auxhil.devices.alternator.loads import LoadParams
+from auxhil.devices.alternator.losses import IronLoss
 from auxhil.devices.alternator.machine import MachineParams, field_step
 from auxhil.devices.alternator.mapstore import bridge_map
 from auxhil.devices.alternator.regulator import (
@@ -56,6 +61,7 @@ from auxhil.devices.alternator.regulator import (
     initial_regulator,
 )
 from auxhil.devices.alternator.stator import TWO_PI, stator_step
+from auxhil.devices.alternator.thermal import ThermalNetwork
 from auxhil.plant.base import SHAFT_SPEED, DeviceModel, Fidelity, Inputs, MultiRate, Outputs
 
 #: ``tuple.__new__``: builds a NamedTuple state without its Python-level ``__new__`` frame (hot path)
@@ -70,6 +76,19 @@ EXTRA_OUTPUTS: dict[str, str] = {
     "alt_setpoint_clamps": "count",
     "alt_setpoint_active_v": "V",
     "alt_load_current_a": "A",
+    "alt_stator_copper_loss_w": "W",
+    "alt_field_copper_loss_w": "W",
+    "alt_iron_loss_w": "W",
+    "alt_stray_loss_w": "W",
+    "alt_rectifier_loss_w": "W",
+    "alt_mechanical_loss_w": "W",
+}
+
+#: the temperature outputs (canonical: ``signals.OUTPUTS``)
+TEMPERATURE_OUTPUTS: dict[str, str] = {
+    "alt_stator_temp_c": "C",
+    "alt_rotor_temp_c": "C",
+    "alt_diode_temp_c": "C",
 }
 
 
@@ -106,6 +125,12 @@ class AlternatorState(NamedTuple):
     regulator: RegulatorState
     #: battery slow states and charge counter
     battery: BatteryState
+    #: stator (winding and core) temperature, C
+    t_stator: float
+    #: rotor (field winding) temperature, C
+    t_rotor: float
+    #: rectifier (diodes and heat sink) temperature, C
+    t_diode: float
 
 
 class AlternatorModel(DeviceModel):
@@ -120,6 +145,7 @@ class AlternatorModel(DeviceModel):
         "alternator_exc_limit_a",
         "alternator_lin_age_s",
         "alternator_lrc_cutoff_rpm",
+        "underhood_temp_c",
     )
     outputs: ClassVar[Mapping[str, str]] = {
         "alt_torque_nm": "Nm",
@@ -130,6 +156,7 @@ class AlternatorModel(DeviceModel):
         "battery_voltage_v": "V",
         "battery_current_a": "A",
         "battery_soc": "0..1",
+        **TEMPERATURE_OUTPUTS,
         **EXTRA_OUTPUTS,
     }
     torque_output: ClassVar[str] = "alt_torque_nm"
@@ -153,6 +180,20 @@ class AlternatorModel(DeviceModel):
         self._fw_drop = mp.freewheel_diode_drop_v
         self._vd2 = 2.0 * mp.diode_forward_drop_v
         self._c_link = mp.dc_link_capacitance_f
+        self._stator_r = mp.stator_resistance_ohm
+        self._phase_l = mp.phase_inductance_h
+        self._vd = mp.diode_forward_drop_v
+        self._pole_pairs = mp.pole_pairs
+        # copper resistance R_ref (1 + alpha (T - T_ref)); without a thermal section alpha = 0
+        self._alpha_cu = mp.thermal.copper_temp_coefficient_per_k if mp.thermal is not None else 0.0
+        self._t_ref = mp.thermal.reference_temp_c if mp.thermal is not None else 20.0
+        self._network = ThermalNetwork(mp.thermal) if mp.thermal is not None else None
+        self._iron = IronLoss(mp.losses, mp.pole_pairs, mp.friction_smoothing_rad_s)
+        # saturation psi = L_sr i_f / (1 + (i_f / i_sat)^n)^(1/n): 1/i_sat (0 = linear), n, 1/n
+        i_sat = mp.field_saturation_current_a
+        self._inv_isat = 0.0 if i_sat is None else 1.0 / i_sat
+        self._sat_n = mp.field_saturation_exponent
+        self._sat_inv_n = 1.0 / mp.field_saturation_exponent
         self._friction_nm = mp.friction_torque_nm
         self._friction_w = mp.friction_smoothing_rad_s
         self._windage = mp.windage_coefficient_nm_s2
@@ -174,7 +215,10 @@ class AlternatorModel(DeviceModel):
         p = self.params
         bat = initial_battery(p.battery)
         v0 = source_voltage(p.battery, bat)
-        return AlternatorState(0.0, 0.0, 0.0, 0.0, 0.0, v0, -1, 0.0, initial_regulator(p.regulator, v0), bat)
+        t0 = p.machine.initial_temp_c
+        return AlternatorState(
+            0.0, 0.0, 0.0, 0.0, 0.0, v0, -1, 0.0, initial_regulator(p.regulator, v0), bat, t0, t0, t0
+        )
 
     def battery_schedule(self, h: float) -> MultiRate:
         """The battery's divider of the base step ``h``."""
@@ -193,7 +237,10 @@ class AlternatorModel(DeviceModel):
         w = u[SHAFT_SPEED]
         if not w > 0.0:
             w = 0.0
-        i_f, _i_a, _i_b, _i_c, _theta, v_dc, pwm_period, _pwm_duty, reg_x, battery = x
+        i_f, _i_a, _i_b, _i_c, _theta, v_dc, pwm_period, _pwm_duty, reg_x, battery, t_s, t_r, t_d = x
+        # the windings' resistances at their temperatures: R_ref (1 + alpha (T - T_ref))
+        r_s = self._stator_r * (1.0 + self._alpha_cu * (t_s - self._t_ref))
+        r_f = self._rotor_r * (1.0 + self._alpha_cu * (t_r - self._t_ref))
         soc, v_rc, charge_c, elapsed_s = battery
         # e_batt = source_voltage(battery params, battery) with OCV(soc) memoised
         ocv = self._ocv
@@ -211,22 +258,27 @@ class AlternatorModel(DeviceModel):
             u["alternator_exc_limit_a"],
             u["alternator_lin_age_s"],
             u["alternator_lrc_cutoff_rpm"],
+            r_f,
         ))
         reg, reg_y = self._regulator.step(reg_x, h, reg_u)
         duty, setpoint_v, flag_el, flag_mech, flag_lin, flag_exc = reg_y
+        # psi = machine.flux_linkage_wb(i_f), written out
         psi = self._mutual_h * i_f
+        if self._inv_isat and i_f > 0.0:
+            psi = psi / (1.0 + (i_f * self._inv_isat) ** self._sat_n) ** self._sat_inv_n
         averager = self._averager
         if averager is not None:
             # hil: duty-averaged field voltage, cycle-averaged bridge
-            # i_f_next = field_step(i_f, h, duty, v_dc, machine)
+            # i_f_next = field_step(i_f, h, duty, v_dc, machine, r_f)
             u_f = duty * v_dc
             if i_f > 0.0:
                 u_f -= (1.0 - duty) * self._fw_drop
-            i_f_next = i_f + h * (u_f - self._rotor_r * i_f) / self._rotor_l
+            i_f_next = i_f + h * (u_f - r_f * i_f) / self._rotor_l
             if not i_f_next > 0.0:
                 i_f_next = 0.0
             i_supply = duty * i_f
-            i_bridge, p_cu, g_bridge = averager.average(w, psi, v_dc)
+            i_bridge, p_cu, g_bridge = averager.average(w, psi, v_dc, r_s)
+            current_sq = p_cu / r_s
             if w > 0.0:
                 torque_em = ((v_dc + self._vd2) * i_bridge + p_cu) / w
             else:
@@ -236,18 +288,17 @@ class AlternatorModel(DeviceModel):
         else:
             mp = self.params.machine
             on, pwm_period, pwm_duty = self._pwm_on_fraction(t, h, x, duty)
-            i_f_next = field_step(i_f, h, on, v_dc, mp)
+            i_f_next = field_step(i_f, h, on, v_dc, mp, r_f)
             i_supply = on * 0.5 * (i_f + i_f_next)
-            omega_e = mp.pole_pairs * w
-            r = stator_step(
-                x.i_a, x.i_b, x.i_c, x.theta, omega_e, psi, v_dc, h,
-                mp.stator_resistance_ohm, mp.phase_inductance_h, mp.diode_forward_drop_v,
-            )
+            omega_e = self._pole_pairs * w
+            r = stator_step(x.i_a, x.i_b, x.i_c, x.theta, omega_e, psi, v_dc, h, r_s, self._phase_l, self._vd)
             i_a, i_b, i_c = r.i_a, r.i_b, r.i_c
             theta = (x.theta + omega_e * h) % TWO_PI
             i_bridge = r.i_dc
             g_bridge = 0.0
-            torque_em = mp.pole_pairs * psi * r.sin_current
+            torque_em = self._pole_pairs * psi * r.sin_current
+            current_sq = r.current_sq
+            p_cu = r_s * current_sq
         # B+ node: backward Euler, linearised bridge and loads
         power = u["electrical_load_w"]
         # i_load, g_load = load_current(loads, power, v_dc)
@@ -286,9 +337,20 @@ class AlternatorModel(DeviceModel):
         if friction[0] != w:
             friction = (w, self._friction_nm * math.tanh(w / self._friction_w) + self._windage * w * w)
             self._friction = friction
-        torque = torque_em + friction[1]
+        # iron and stray load losses as braking torques (losses.IronLoss)
+        t_fe, t_st = self._iron.torques(w, psi, current_sq)
+        torque = torque_em + friction[1] + t_fe + t_st
+        p_fe = t_fe * w
+        p_st = t_st * w
+        p_fcu = r_f * i_f * i_f
+        p_diode = self._vd2 * i_bridge
+        network = self._network
+        if network is not None:
+            t_s, t_r, t_d, _ = network.step(
+                t_s, t_r, t_d, h, w, u["underhood_temp_c"], p_cu + p_fe + p_st, p_fcu, p_diode
+            )
         state = _new_tuple(
-            AlternatorState, (i_f_next, i_a, i_b, i_c, theta, v_next, pwm_period, pwm_duty, reg, bat)
+            AlternatorState, (i_f_next, i_a, i_b, i_c, theta, v_next, pwm_period, pwm_duty, reg, bat, t_s, t_r, t_d)
         )
         i_load_next = i_load + g_load * (v_next - v_dc)
         y = {
@@ -300,6 +362,9 @@ class AlternatorModel(DeviceModel):
             "battery_voltage_v": v_next,
             "battery_current_a": i_batt,
             "battery_soc": bat.soc,
+            "alt_stator_temp_c": t_s,
+            "alt_rotor_temp_c": t_r,
+            "alt_diode_temp_c": t_d,
             "alt_flag_electrical": flag_el,
             "alt_flag_mechanical": flag_mech,
             "alt_flag_lin_timeout": flag_lin,
@@ -307,6 +372,12 @@ class AlternatorModel(DeviceModel):
             "alt_setpoint_clamps": float(reg.clamps),
             "alt_setpoint_active_v": setpoint_v,
             "alt_load_current_a": i_load_next,
+            "alt_stator_copper_loss_w": p_cu,
+            "alt_field_copper_loss_w": p_fcu,
+            "alt_iron_loss_w": p_fe,
+            "alt_stray_loss_w": p_st,
+            "alt_rectifier_loss_w": p_diode,
+            "alt_mechanical_loss_w": friction[1] * w,
         }
         return state, y
 

@@ -14,8 +14,9 @@ LIN):
   cut-off ``alternator_lrc_cutoff_rpm`` (LIN frame 0x29 carries it);
 * **excitation current limit** ``alternator_exc_limit_a``: the duty is
   capped at the value that holds the field current at the limit (feed
-  forward from ``R_r``), and pulled down further if the measured current
-  exceeds it;
+  forward from ``R_r`` at the winding's present temperature, which the
+  regulator sees as the ratio of its duty to the current it measures), and
+  pulled down further if the measured current exceeds it;
 * **LIN timeout**: when the last master frame is older than
   ``lin_timeout_s`` (``alternator_lin_age_s``), the regulator falls back to
   ``default_setpoint_v``, ``default_lrc_s`` and ``default_exc_limit_a`` and
@@ -154,6 +155,8 @@ class RegulatorInputs(NamedTuple):
     lin_age_s: float
     #: LIN LRC cut-off rotor speed, rpm
     lrc_cutoff_rpm: float
+    #: the field winding's resistance now (it follows the winding's temperature), ohm; NaN = as built
+    field_resistance_ohm: float = math.nan
 
 
 class RegulatorOutput(NamedTuple):
@@ -230,7 +233,7 @@ class Regulator:
     def step(self, x: RegulatorState, h: float, u: RegulatorInputs) -> tuple[RegulatorState, RegulatorOutput]:
         """One regulator step of ``h``: the new state and the duty for the coming step."""
         v_meas0, integral0, duty0, electrical_s0, clamps, last_request_v = x
-        v_bplus, i_f, omega_m, setpoint_request_v, lrc_s, exc_limit_a, lin_age_s, lrc_cutoff_rpm = u
+        v_bplus, i_f, omega_m, setpoint_request_v, lrc_s, exc_limit_a, lin_age_s, lrc_cutoff_rpm, r_field = u
         timeout = lin_age_s > self._lin_timeout
         if timeout or not math.isfinite(setpoint_request_v):
             v_set, lrc, cutoff, limit = self._fallback
@@ -260,7 +263,9 @@ class Regulator:
         # excitation current limit: feed forward of the duty that holds i_f at the limit
         fw = self._fw_drop
         v_on = v_bplus if v_bplus > 0.1 else 0.1
-        cap = (limit * self._field_r + fw) / (v_on + fw)
+        if not r_field > 0.0:  # NaN: the resistance it was built with
+            r_field = self._field_r
+        cap = (limit * r_field + fw) / (v_on + fw)
         if i_f > limit:
             cap -= self._exc_gain * (i_f - limit)
         cap = 0.0 if cap < 0.0 else cap

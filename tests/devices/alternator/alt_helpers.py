@@ -21,6 +21,7 @@ BASE_INPUTS = {
     "alternator_exc_limit_a": 8.0,
     "alternator_lin_age_s": 0.0,
     "alternator_lrc_cutoff_rpm": 3000.0,
+    "underhood_temp_c": 25.0,
 }
 
 

@@ -84,7 +84,8 @@ def test_cycle_average_is_the_map_scaled_by_psi_over_l(rotor_rpm: float, i_f: fl
 def test_hil_step_obeys_the_field_load_battery_and_friction_laws(power_w: float, v_dc: float, i_f: float) -> None:
     """One hil step from a set state: each part of the step is its own law.
 
-    The field follows (4.22) with the duty-averaged voltage (``field_step``),
+    The field follows (4.22) with the duty-averaged voltage (``field_step``) and the
+    field resistance at the rotor's temperature,
     the load current is the load law linearised about the step's start
     (``load_current``), the battery current flows through R0 from the source
     voltage (``source_voltage``) and is counted (``accumulate``), and without
@@ -100,7 +101,8 @@ def test_hil_step_obeys_the_field_load_battery_and_friction_laws(power_w: float,
     u[SHAFT_SPEED] = w
     u[SHAFT_ACCEL] = 0.0
     x1, y = m.step(3 * h, h, x, u)  # tick 3: not a slow battery step
-    assert y["alt_exc_current_a"] == x1.i_f == field_step(i_f, h, y["alt_duty"], v_dc, p.machine)
+    r_field = p.machine.rotor_resistance_at(x.t_rotor)
+    assert y["alt_exc_current_a"] == x1.i_f == field_step(i_f, h, y["alt_duty"], v_dc, p.machine, r_field)
     i_load, g_load = load_current(p.loads, power_w, v_dc)
     v1 = y["battery_voltage_v"]
     np.testing.assert_allclose(y["alt_load_current_a"], i_load + g_load * (v1 - v_dc), rtol=1e-12, atol=1e-12)

@@ -26,12 +26,14 @@ POINTS = [(1800.0, 7.0), (3000.0, 4.0), (6000.0, 6.0), (9000.0, 2.5)]
     [(*p, 2e-5) for p in POINTS] + [(*p, 1.6e-4) for p in POINTS],
 )
 def test_mil_mean_torque_times_speed_is_dc_power_plus_losses(rotor_rpm: float, i_f: float, h: float) -> None:
-    """mean(T) w_m = V_dc I_dc + R sum i^2 + 2 V_d I_dc + T_f w_m, cycle-averaged, within 1%."""
+    """mean(T) w_m = V_dc I_dc + R sum i^2 + 2 V_d I_dc + P_fe + P_st + T_f w_m, cycle-averaged, within 1%."""
     w = rotor_rpm * RPM_TO_RAD_S
     r = mil_steady_cycle(MACHINE, w, i_f, 14.0, h)
     assert r.i_dc_a > 5.0  # a loaded operating point
+    assert r.iron_loss_w > 0.0 and r.stray_loss_w > 0.0  # every loss is there and counted
     mechanical = r.torque_nm * w
-    electrical = r.dc_power_w + r.copper_loss_w + r.diode_loss_w + r.torque_friction_nm * w
+    electrical = (r.dc_power_w + r.copper_loss_w + r.diode_loss_w + r.iron_loss_w + r.stray_loss_w
+                  + r.torque_friction_nm * w)
     np.testing.assert_allclose(mechanical, electrical, rtol=0.01)
     # the losses are the ones named: the copper loss is R times the mean square phase current,
     # positive, and the electromagnetic power exceeds the DC power by exactly the losses
@@ -45,8 +47,11 @@ def test_hil_energy_balance_holds_by_construction(rotor_rpm: float, i_f: float, 
     w = rotor_rpm * RPM_TO_RAD_S
     r = hil_steady_cycle(bmap, MACHINE, w, i_f, v_dc)
     assert r.i_dc_a > 5.0
+    assert r.iron_loss_w > 0.0 and r.stray_loss_w > 0.0
     np.testing.assert_allclose(
-        r.torque_nm * w, r.dc_power_w + r.copper_loss_w + r.diode_loss_w + r.torque_friction_nm * w, rtol=1e-12
+        r.torque_nm * w,
+        r.dc_power_w + r.copper_loss_w + r.diode_loss_w + r.iron_loss_w + r.stray_loss_w + r.torque_friction_nm * w,
+        rtol=1e-12,
     )
 
 

@@ -44,15 +44,16 @@ def test_every_parameter_line_carries_unit_and_source(section: str) -> None:
     lines = _section_lines(section)
     assert len(lines) >= 1
     for line in lines:
-        assert re.search(r"#\s*[^;]+;\s*(thesis|data sheet|estimate|LIN)", line), line
+        assert re.search(r"#\s*[^;]+;\s*(thesis|data sheet|estimate|LIN|IEC \d|Bertotti 1998)", line), line
 
 
 @pytest.mark.parametrize(
     ("key", "value", "message"),
     [
-        ("alternator.poles", 7, "alternator.poles: expected an even integer >= 2, but got 7"),
+        ("alternator.poles", 7, "alternator.poles: expected an even integer in [2, 48], but got 7"),
         ("alternator.coupling_coefficient", 1.5, "alternator.coupling_coefficient: expected a number in (0.0, 1.0]"),
-        ("alternator.stator_resistance_ohm", -0.1, "alternator.stator_resistance_ohm: expected a number > 0"),
+        ("alternator.stator_resistance_ohm", -0.1,
+         "alternator.stator_resistance_ohm: expected a number in [0.0001, 1.0], but got -0.1"),
         ("regulator.default_setpoint_v", 17.0, "regulator.default_setpoint_v: expected a voltage within"),
         ("battery.ocv_soc", [0.0, 0.5, 0.4, 0.8, 1.0], "battery.ocv_soc: expected strictly increasing values"),
         ("battery.initial_soc", 1.2, "battery.initial_soc: expected a number in [0.0, 1.0]"),
