@@ -203,6 +203,9 @@ def _convert_union(tp: Any, value: Any, path: str, errors: list[str]) -> Any:
     args = get_args(tp)
     if value is None:
         return None if type(None) in args else _refuse(tp, value, path, errors)
+    others = [a for a in args if a is not type(None)]
+    if len(others) == 1:  # ``X | None``: X's own problems, with their key paths (a nested section's field)
+        return _convert(others[0], value, path, errors)
     for arg in args:
         if arg is type(None):
             continue

@@ -252,37 +252,37 @@ alternator:
 
 # The LIN regulator (thesis 2.2.4, 5.2.2); LIN semantics in docs/alternator.md.
 regulator:
-  pwm_frequency_hz: 400.0                # Hz; thesis 5.2.2: 400 Hz excitation PWM
-  proportional_gain_per_v: 0.5           # duty/V; estimate: tuned for ~0.3 s settling without overshoot at the field's 125 ms lag
-  integral_gain_per_v_s: 4.0             # duty/(V s); estimate: see proportional_gain_per_v
-  voltage_filter_s: 0.0025               # s; estimate: one PWM period, removes the six-pulse ripple
-  setpoint_min_v: 10.6                   # V; LIN alternator regulators: set point range 10.6-16.0 V (docs/alternator.md)
-  setpoint_max_v: 16.0                   # V; LIN alternator regulators: set point range 10.6-16.0 V (docs/alternator.md)
-  setpoint_step_v: 0.1                   # V; LIN alternator regulators: 0.1 V resolution
-  default_setpoint_v: 13.5               # V; estimate: typical fallback regulation voltage after a LIN timeout
-  default_lrc_s: 0.0                     # s; estimate: LRC off in fallback mode
-  default_exc_limit_a: 8.0               # A; estimate: no excitation limit below the field's own 16 V / R_r
-  lin_timeout_s: 3.0                     # s; estimate: a few seconds without master frames, typical of LIN regulators
-  default_lrc_cutoff_rotor_rpm: 3000.0   # rpm; estimate: LRC cut-off after a LIN timeout, as inputs.alternator_lrc_cutoff_rpm
-  exc_limit_gain_per_a: 0.2              # duty/A; estimate: pulls the duty down when the field overshoots its limit
-  preexcitation_duty: 0.2                # -; estimate: pre-excitation duty at standstill, limits the battery drain
-  mechanical_flag_rotor_rpm: 500.0       # rpm; estimate: below this the regulator sees no phase signal (belt / standstill)
-  electrical_flag_margin_v: 0.3          # V; estimate: the voltage this far below the set point with full duty ...
-  electrical_flag_delay_s: 0.5           # s; estimate: ... for this long raises the electrical flag (no false alarms on load steps)
+  pwm_frequency_hz: 400.0                # Hz, [1, 1e5]; thesis 5.2.2: 400 Hz excitation PWM
+  proportional_gain_per_v: 0.5           # duty/V, [0, 100]; estimate: tuned for ~0.3 s settling without overshoot at the field's 125 ms lag
+  integral_gain_per_v_s: 4.0             # duty/(V s), (0, 1e4]; estimate: see proportional_gain_per_v
+  voltage_filter_s: 0.0025               # s, [1e-6, 1]; estimate: one PWM period, removes the six-pulse ripple
+  setpoint_min_v: 10.6                   # V, [0, 30]; LIN alternator regulators: set point range 10.6-16.0 V (docs/alternator.md)
+  setpoint_max_v: 16.0                   # V, [0, 30], above setpoint_min_v; LIN alternator regulators: set point range 10.6-16.0 V (docs/alternator.md)
+  setpoint_step_v: 0.1                   # V, (0, 1]; LIN alternator regulators: 0.1 V resolution
+  default_setpoint_v: 13.5               # V, within the set-point range; estimate: typical fallback regulation voltage after a LIN timeout
+  default_lrc_s: 0.0                     # s, [0, 60]; estimate: LRC off in fallback mode
+  default_exc_limit_a: 8.0               # A, [0, 50]; estimate: no excitation limit below the field's own 16 V / R_r
+  lin_timeout_s: 3.0                     # s, [1e-3, 60]; estimate: a few seconds without master frames, typical of LIN regulators
+  default_lrc_cutoff_rotor_rpm: 3000.0   # rpm, [0, 30000]; estimate: LRC cut-off after a LIN timeout, as inputs.alternator_lrc_cutoff_rpm
+  exc_limit_gain_per_a: 0.2              # duty/A, [0, 100]; estimate: pulls the duty down when the field overshoots its limit
+  preexcitation_duty: 0.2                # -, [0, 1]; estimate: pre-excitation duty at standstill, limits the battery drain
+  mechanical_flag_rotor_rpm: 500.0       # rpm, [0, 30000]; estimate: below this the regulator sees no phase signal (belt / standstill)
+  electrical_flag_margin_v: 0.3          # V, [0, 10]; estimate: the voltage this far below the set point with full duty ...
+  electrical_flag_delay_s: 0.5           # s, [0, 60]; estimate: ... for this long raises the electrical flag (no false alarms on load steps)
 
 # 12 V lead-acid battery (thesis 2.2, 5.2.2: stepped slower than the frame).
 battery:
-  capacity_ah: 70.0                      # Ah; estimate: mid-size car starter battery
-  initial_soc: 0.9                       # -; estimate: a healthy battery
-  initial_polarization_v: 0.0            # V; estimate: rested battery
-  ocv_soc: [0.0, 0.25, 0.5, 0.75, 1.0]   # -; data sheet: lead-acid rest voltage over state of charge
-  ocv_v: [11.8, 12.0, 12.2, 12.45, 12.7] # V; data sheet: 11.8 V empty ... 12.7 V full at 25 C
-  series_resistance_ohm: 0.006           # ohm; data sheet: ~5-8 mOhm internal resistance of a 70 Ah battery
-  polarization_charge_ohm: 0.15          # ohm; estimate: charge acceptance ~10 A at 14.3 V and 90% SOC
-  polarization_discharge_ohm: 0.01       # ohm; estimate: small discharge polarisation
-  polarization_time_constant_s: 10.0     # s; estimate: diffusion time constant of the RC pair
-  step_s: 0.016                          # s; estimate: 10 frames, thesis 5.2.2 (battery at a slower rate)
+  capacity_ah: 70.0                      # Ah, [1, 1000]; estimate: mid-size car starter battery
+  initial_soc: 0.9                       # -, [0, 1]; estimate: a healthy battery
+  initial_polarization_v: 0.0            # V, [-5, 5]; estimate: rested battery
+  ocv_soc: [0.0, 0.25, 0.5, 0.75, 1.0]   # -, [0, 1], increasing; data sheet: lead-acid rest voltage over state of charge
+  ocv_v: [11.8, 12.0, 12.2, 12.45, 12.7] # V, (0, 30); data sheet: 11.8 V empty ... 12.7 V full at 25 C
+  series_resistance_ohm: 0.006           # ohm, [1e-4, 1]; data sheet: ~5-8 mOhm internal resistance of a 70 Ah battery
+  polarization_charge_ohm: 0.15          # ohm, [0, 10]; estimate: charge acceptance ~10 A at 14.3 V and 90% SOC
+  polarization_discharge_ohm: 0.01       # ohm, [0, 10]; estimate: small discharge polarisation
+  polarization_time_constant_s: 10.0     # s, [1e-3, 1e5]; estimate: diffusion time constant of the RC pair
+  step_s: 0.016                          # s, [1e-6, 10]; estimate: 10 frames, thesis 5.2.2 (battery at a slower rate)
 
 # Electrical consumers (constant power from electrical_load_w).
 loads:
-  voltage_floor_v: 9.0                   # V; estimate: below it the consumers act as a resistance (no division by zero)
+  voltage_floor_v: 9.0                   # V, [0.1, 14]; estimate: below it the consumers act as a resistance (no division by zero)

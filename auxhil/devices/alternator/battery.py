@@ -29,36 +29,36 @@ AS_PER_AH = 3600.0
 class BatteryParams:
     """Section ``battery``."""
 
-    #: nominal capacity Q, Ah
+    #: nominal capacity Q, Ah; range [1, 1000] (a motorcycle's 1 Ah to a truck's twin 225 Ah and more)
     capacity_ah: float
     #: state of charge at t = 0, 0..1
     initial_soc: float
-    #: RC-pair polarisation voltage at t = 0, V
+    #: RC-pair polarisation voltage at t = 0, V; range [-5, 5]
     initial_polarization_v: float
     #: state-of-charge points of the open-circuit voltage table, 0..1, increasing
     ocv_soc: tuple[float, ...]
     #: open-circuit voltage at those points, V
     ocv_v: tuple[float, ...]
-    #: series (ohmic) resistance R0, ohm
+    #: series (ohmic) resistance R0, ohm; range [1e-4, 1] (a healthy 70 Ah battery 5-8 mOhm, a dead one ~0.1)
     series_resistance_ohm: float
-    #: RC-pair resistance while charging, ohm
+    #: RC-pair resistance while charging, ohm; range [0, 10]
     polarization_charge_ohm: float
-    #: RC-pair resistance while discharging, ohm
+    #: RC-pair resistance while discharging, ohm; range [0, 10]
     polarization_discharge_ohm: float
-    #: RC-pair time constant tau, s
+    #: RC-pair time constant tau, s; range [1e-3, 1e5]
     polarization_time_constant_s: float
     #: step of the slow battery states, s (thesis 5.2.2: a multiple of the frame)
     step_s: float
 
     def __post_init__(self) -> None:
         c = Checks(self)
-        c.positive("capacity_ah")
+        c.in_range("capacity_ah", 1.0, 1000.0)
         c.in_range("initial_soc", 0.0, 1.0)
-        c.finite("initial_polarization_v")
-        c.positive("series_resistance_ohm")
-        c.non_negative("polarization_charge_ohm")
-        c.non_negative("polarization_discharge_ohm")
-        c.positive("polarization_time_constant_s")
+        c.in_range("initial_polarization_v", -5.0, 5.0)
+        c.in_range("series_resistance_ohm", 1e-4, 1.0)
+        c.in_range("polarization_charge_ohm", 0.0, 10.0)
+        c.in_range("polarization_discharge_ohm", 0.0, 10.0)
+        c.in_range("polarization_time_constant_s", 1e-3, 1e5)
         c.in_range("step_s", 1e-6, 10.0)
         c.check("ocv_soc", len(self.ocv_soc) >= 2 and len(self.ocv_soc) == len(self.ocv_v),
                 "at least two points, as many as ocv_v")
