@@ -22,8 +22,8 @@ def _machine(config: auxhil.Config) -> MachineParams:
 
 def _open_circuit_v(mp: MachineParams, rotor_rad_s: float, i_f: float) -> float:
     """Open-circuit rectified voltage: the bridge stops conducting when the line EMF peak
-    sqrt(3) omega_e L_sr i_f equals V + 2 V_d."""
-    return math.sqrt(3.0) * mp.pole_pairs * rotor_rad_s * mp.mutual_inductance_h * i_f - 2.0 * mp.diode_forward_drop_v
+    sqrt(3) omega_e psi(i_f) equals V + 2 V_d (psi = L_sr i_f bent by the claw poles' saturation)."""
+    return math.sqrt(3.0) * mp.pole_pairs * rotor_rad_s * mp.flux_linkage_wb(i_f) - 2.0 * mp.diode_forward_drop_v
 
 
 def _load_dump(overrides: list[str], load_w: float = 100.0, after_s: float = 0.6) -> tuple[dict[str, np.ndarray], float,
@@ -82,11 +82,12 @@ def test_without_load_the_peak_is_the_open_circuit_emf_exactly() -> None:
 def test_load_dump_decays_with_the_field_time_constant() -> None:
     traces, _, _, config = _load_dump([])
     mp = _machine(config)
-    tau = mp.rotor_inductance_h / mp.rotor_resistance_ohm
     h = 0.0016
-    # with the switch off the field freewheels: L di/dt = -R i - V_fw, so i + V_fw/R decays with L/R
-    i = traces["alt_exc_current_a"] + mp.freewheel_diode_drop_v / mp.rotor_resistance_ohm
     k0, k1 = round(0.02 / h), round(0.1 / h)  # until B+ is back near the set point and the switch is on again
+    r_f = mp.rotor_resistance_at(traces["alt_rotor_temp_c"][k0])  # the winding at its temperature (~26 C)
+    tau = mp.rotor_inductance_h / r_f
+    # with the switch off the field freewheels: L di/dt = -R i - V_fw, so i + V_fw/R decays with L/R
+    i = traces["alt_exc_current_a"] + mp.freewheel_diode_drop_v / r_f
     slope = np.polyfit(np.arange(k0, k1) * h, np.log(i[k0:k1]), 1)[0]
     # explicit Euler at h: the decay per step is 1 - h/tau, i.e. ln(1 - h/tau)/h (0.6 % from -1/tau)
     assert_allclose(-1.0 / slope, tau, rtol=0.01)
@@ -167,9 +168,10 @@ def test_an_open_field_decays_with_the_field_time_constant() -> None:
         plant.step(u)
     session.inject("alternator.field_open")
     rows = [plant.step(u) for _ in range(round(0.3 / plant.h))]
-    i = np.array([r["alt_exc_current_a"] for r in rows]) + mp.freewheel_diode_drop_v / mp.rotor_resistance_ohm
+    r_f = mp.rotor_resistance_at(rows[10]["alt_rotor_temp_c"])  # the winding at its temperature (~26 C)
+    i = np.array([r["alt_exc_current_a"] for r in rows]) + mp.freewheel_diode_drop_v / r_f
     slope = np.polyfit(np.arange(10, 120) * plant.h, np.log(i[10:120]), 1)[0]
-    assert_allclose(-1.0 / slope, mp.rotor_inductance_h / mp.rotor_resistance_ohm, rtol=0.01)
+    assert_allclose(-1.0 / slope, mp.rotor_inductance_h / r_f, rtol=0.01)
     # the output falls with the field: the battery takes over the load
     assert rows[-1]["alt_current_a"] < 0.3 * rows[0]["alt_current_a"]
     assert rows[-1]["battery_current_a"] < 0.0
@@ -207,9 +209,10 @@ def test_stuck_full_field_climbs_above_the_set_point_as_the_battery_absorbs() ->
     # full field: L_f di/dt = V - R_f i, so on a slow ramp of B+ the field lags it by tau:
     # i = (V - tau dV/dt) / R_f
     last = rows[-1]
-    tau = mp.rotor_inductance_h / mp.rotor_resistance_ohm
+    r_f = mp.rotor_resistance_at(last["alt_rotor_temp_c"])  # the winding at its temperature
+    tau = mp.rotor_inductance_h / r_f
     dv_dt = (v[-1] - v[-201]) / (200 * 0.0016)
-    assert_allclose(last["alt_exc_current_a"], (v[-1] - tau * dv_dt) / mp.rotor_resistance_ohm, rtol=0.003)
+    assert_allclose(last["alt_exc_current_a"], (v[-1] - tau * dv_dt) / r_f, rtol=0.003)
     # the battery absorbs the surplus: B+ = E + R0 I above the set point and still rising
     assert last["battery_current_a"] > 20.0
     assert v[-1] > 13.5 + 0.5
