@@ -54,7 +54,11 @@ UNITS: dict[str, tuple[float, dict[str, int]]] = {
     "0..1": (1.0, {}),
     "0/1": (1.0, {}),
     "count": (1.0, {}),
+    "C": (1.0, {"K": 1}),
 }
+
+#: offsets of the units that have one (value in SI = factor x value + offset)
+UNIT_OFFSETS: dict[str, float] = {"C": 273.15}
 
 
 def _xml_double(value: float) -> str:
@@ -167,6 +171,8 @@ class AuxhilSlave(Fmi2Slave):
             base = {k: str(e) for k, e in exponents.items()}
             if factor != 1.0:
                 base["factor"] = repr(factor)
+            if name in UNIT_OFFSETS:
+                base["offset"] = repr(UNIT_OFFSETS[name])
             SubElement(unit, "BaseUnit", base)
         # FMI 2.0 order: CoSimulation, UnitDefinitions, TypeDefinitions, LogCategories, ...
         cosim = root.find("CoSimulation")

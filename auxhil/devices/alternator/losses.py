@@ -31,6 +31,9 @@ from auxhil.params import Checks
 
 TWO_PI = 2.0 * math.pi
 
+#: ``tuple.__new__``: builds a NamedTuple without its Python-level ``__new__`` frame (hot path)
+_new_tuple = tuple.__new__
+
 
 @dataclass(frozen=True)
 class LossParams:
@@ -100,15 +103,20 @@ class IronLoss:
         # T_st = k_st (P/2) <sum i^2>: P_st / w_m with omega_e = (P/2) w_m
         self._stray = p.stray_loss_coefficient_ohm_s * pole_pairs
         self._inv_smooth = 1.0 / smoothing_rad_s
+        #: memo (omega_m, tanh(omega_m / omega_s))
+        self._fade: tuple[float, float] = (math.nan, 0.0)
 
     def torques(self, omega_m: float, psi: float, current_sq: float) -> LossTorques:
         """Iron and stray torques at rotor speed ``omega_m`` (>= 0), flux linkage ``psi`` and ``<sum i^2>``."""
         if not omega_m > 0.0:
-            return LossTorques(0.0, 0.0)
+            return _new_tuple(LossTorques, (0.0, 0.0))
+        fade = self._fade
+        if fade[0] != omega_m:  # tanh(w / w_s), memoised on the speed (often held from frame to frame)
+            fade = (omega_m, math.tanh(omega_m * self._inv_smooth))
+            self._fade = fade
         b = psi * self._inv_na
-        iron = (self._hyst * b**self._alpha * math.tanh(omega_m * self._inv_smooth)
-                + self._eddy * b * b * omega_m) if b > 0.0 else 0.0
-        return LossTorques(iron, self._stray * current_sq)
+        iron = (self._hyst * b**self._alpha * fade[1] + self._eddy * b * b * omega_m) if b > 0.0 else 0.0
+        return _new_tuple(LossTorques, (iron, self._stray * current_sq))
 
 
 def iron_loss_w(p: LossParams, pole_pairs: float, smoothing_rad_s: float, omega_m: float, psi: float) -> float:
