@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from auxhil.config import DEFAULT_CONFIG, read_yaml
@@ -98,7 +99,7 @@ def main() -> None:
     args = parser.parse_args()
     data = curves()
     if args.json:
-        print(json.dumps(data, indent=1))
+        sys.stdout.write(json.dumps(data, indent=1) + "\n")
     else:
         plot(data)
 
