@@ -294,10 +294,11 @@ class CycleAverager:
     The machine's constants and the map's grid are read once here, and the
     bilinear lookup of :meth:`BridgeMap.lookup` is written out in the call (no
     intermediate calls or tuples), with the differences along ``b`` taken from
-    :attr:`BridgeMap.cells` and the ``b``-axis cell memoised on the speed.  The
-    arithmetic, operation for operation, is that of :meth:`BridgeMap.lookup`
-    scaled as the module docstring says, so the results are identical
-    (``tests/devices/alternator/test_alt_hotpath.py`` holds it to that).
+    :attr:`BridgeMap.cells` and ``ln(omega_e L)`` memoised on the speed.  The
+    arithmetic is that of :meth:`BridgeMap.lookup` scaled as the module
+    docstring says, but for ``ln b`` taken as ``ln R - ln(omega_e L)`` (a
+    rounding apart: ``tests/devices/alternator/test_alt_hotpath.py`` holds it to
+    rtol 1e-12).
     """
 
     def __init__(self, bmap: BridgeMap, p: MachineParams) -> None:
@@ -307,9 +308,12 @@ class CycleAverager:
         self._L = p.phase_inductance_h
         self._x_step = bmap.x_step
         self._cells = bmap.cells
-        #: memo (omega_e, R, j, fy): the b-axis cell and fraction depend on the speed and the (slowly
-        #: warming) phase resistance alone; the real-time frame often holds the speed between CAN frames
-        self._b_axis: tuple[float, float, int, float] = (math.nan, math.nan, 0, 0.0)
+        self._y0 = bmap.y0
+        self._y_step = bmap.y_step
+        self._j_top = bmap.n_b - 1
+        #: memo (omega_e, ln(omega_e L)): the speed's share of ``ln b = ln R - ln(omega_e L)``; the real-time
+        #: frame often holds the speed between CAN frames, while R moves with the winding's temperature
+        self._ln_wl: tuple[float, float] = (math.nan, 0.0)
 
     def average(self, omega_m: float, psi: float, v_dc: float, R: float) -> tuple[float, float, float]:
         """Cycle-mean ``(I_dc, P_cu, dI_dc/dV_dc)`` at rotor speed, flux linkage, DC voltage and phase resistance.
@@ -324,12 +328,21 @@ class CycleAverager:
         a = omega_e * psi / v_b
         if a <= A_CUT_IN:
             return 0.0, 0.0, 0.0
-        # -- BridgeMap.lookup(a, b), inline; the b axis first (memoised on the speed and resistance)
-        b_axis = self._b_axis
-        if b_axis[0] != omega_e or b_axis[1] != R:
-            b_axis = (omega_e, R, *self.bmap.b_cell(R / (omega_e * L)))
-            self._b_axis = b_axis
-        _, _, j, fy = b_axis
+        # -- BridgeMap.lookup(a, b), inline; the b axis first: BridgeMap.b_cell(R / (omega_e L)) with
+        # ln b = ln R - ln(omega_e L) (the speed's part memoised)
+        ln_wl = self._ln_wl
+        if ln_wl[0] != omega_e:
+            ln_wl = (omega_e, math.log(omega_e * L))
+            self._ln_wl = ln_wl
+        y = (math.log(R) - ln_wl[1] - self._y0) / self._y_step
+        j_top = self._j_top
+        if y <= 0.0:
+            j, fy = 0, 0.0
+        elif y >= j_top:
+            j, fy = j_top - 1, 1.0
+        else:
+            j = int(y)
+            fy = y - j
         i, fx, outside, sq = self.bmap.a_cell(a)
         x_step = self._x_step
         g00, dg0, g10, dg1, h00, dh0, h10, dh1 = self._cells[i][j]

@@ -106,6 +106,12 @@ class IronLoss:
         #: memo (omega_m, tanh(omega_m / omega_s))
         self._fade: tuple[float, float] = (math.nan, 0.0)
 
+    @property
+    def constants(self) -> tuple[float, float, float, float, float]:
+        """``(1/(N A), alpha, m k_h (P/2)/(2 pi), m k_e ((P/2)/(2 pi))^2, k_st P/2)``: what :meth:`torques` uses
+        (for a caller that writes the torques out on its hot path)."""
+        return self._inv_na, self._alpha, self._hyst, self._eddy, self._stray
+
     def torques(self, omega_m: float, psi: float, current_sq: float) -> LossTorques:
         """Iron and stray torques at rotor speed ``omega_m`` (>= 0), flux linkage ``psi`` and ``<sum i^2>``."""
         if not omega_m > 0.0:

@@ -187,8 +187,16 @@ class AlternatorModel(DeviceModel):
         # copper resistance R_ref (1 + alpha (T - T_ref)); without a thermal section alpha = 0
         self._alpha_cu = mp.thermal.copper_temp_coefficient_per_k if mp.thermal is not None else 0.0
         self._t_ref = mp.thermal.reference_temp_c if mp.thermal is not None else 20.0
-        self._network = ThermalNetwork(mp.thermal) if mp.thermal is not None else None
+        th = mp.thermal
+        #: the thermal network (thermal.ThermalNetwork), written out in ``step``: 1/C per node (0 without a
+        #: thermal section: the temperatures then hold) and the stator-rotor conductance
+        self._network = ThermalNetwork(th) if th is not None else None
+        self._inv_c = ((1.0 / th.stator_heat_capacity_j_k, 1.0 / th.rotor_heat_capacity_j_k,
+                        1.0 / th.diode_heat_capacity_j_k) if th is not None else (0.0, 0.0, 0.0))
+        self._g_sr = th.stator_rotor_conductance_w_k if th is not None else 0.0
+        #: the iron and stray load losses (losses.IronLoss), written out in ``step`` from its constants
         self._iron = IronLoss(mp.losses, mp.pole_pairs, mp.friction_smoothing_rad_s)
+        self._iron_k = self._iron.constants
         # saturation psi = L_sr i_f / (1 + (i_f / i_sat)^n)^(1/n): 1/i_sat (0 = linear), n, 1/n
         i_sat = mp.field_saturation_current_a
         self._inv_isat = 0.0 if i_sat is None else 1.0 / i_sat
@@ -204,8 +212,9 @@ class AlternatorModel(DeviceModel):
         self._load_floor_sq = params.loads.voltage_floor_v * params.loads.voltage_floor_v
         #: memo (soc, OCV(soc)): the state of charge only moves at the battery's slow steps
         self._ocv: tuple[float, float] = (math.nan, math.nan)
-        #: memo (rotor speed, friction and windage torque)
-        self._friction: tuple[float, float] = (math.nan, math.nan)
+        #: memo of what depends on the rotor speed alone (often held from frame to frame): (speed, friction
+        #: and windage torque, the hysteresis fade tanh(w / w_s), the stator, rotor, rectifier conductances)
+        self._per_w: tuple[float, float, float, float, float, float] = (math.nan, 0.0, 0.0, 0.0, 0.0, 0.0)
         #: memo (h, C/h, C/h + 1/R0, C/h + 0.5/R0, battery divider) of the step length
         self._per_h: tuple[float, float, float, float, int] = (math.nan, math.nan, math.nan, math.nan, 1)
 
@@ -331,24 +340,32 @@ class AlternatorModel(DeviceModel):
         bat = _new_tuple(BatteryState, (soc, v_rc, charge_c + i_batt * h, elapsed_s + h))
         if round(t / h) % divider == 0:
             bat = slow_step(self.params.battery, bat)
-        # friction and windage: machine.friction_torque(w) (abs(w) is w here, w >= 0),
-        # memoised on the speed (often held from frame to frame)
-        friction = self._friction
-        if friction[0] != w:
-            friction = (w, self._friction_nm * math.tanh(w / self._friction_w) + self._windage * w * w)
-            self._friction = friction
-        # iron and stray load losses as braking torques (losses.IronLoss)
-        t_fe, t_st = self._iron.torques(w, psi, current_sq)
-        torque = torque_em + friction[1] + t_fe + t_st
+        # per speed: friction and windage machine.friction_torque(w) (abs(w) is w here, w >= 0), the
+        # hysteresis fade and the conductances to ambient (thermal.ThermalParams.conductances)
+        per_w = self._per_w
+        if per_w[0] != w:
+            per_w = self._speed_terms(w)
+            self._per_w = per_w
+        _, friction_nm, fade, g_s, g_r, g_d = per_w
+        # iron and stray load losses as braking torques: losses.IronLoss.torques(w, psi, current_sq)
+        inv_na, alpha, k_hyst, k_eddy, k_stray = self._iron_k
+        b = psi * inv_na
+        t_fe = k_hyst * b**alpha * fade + k_eddy * b * b * w
+        t_st = k_stray * current_sq
+        torque = torque_em + friction_nm + t_fe + t_st
         p_fe = t_fe * w
         p_st = t_st * w
         p_fcu = r_f * i_f * i_f
         p_diode = self._vd2 * i_bridge
-        network = self._network
-        if network is not None:
-            t_s, t_r, t_d, _ = network.step(
-                t_s, t_r, t_d, h, w, u["underhood_temp_c"], p_cu + p_fe + p_st, p_fcu, p_diode
-            )
+        # the three thermal nodes: thermal.ThermalNetwork.step, explicit Euler
+        t_a = u["underhood_temp_c"]
+        inv_cs, inv_cr, inv_cd = self._inv_c
+        q_sr = self._g_sr * (t_s - t_r)
+        t_s, t_r, t_d = (
+            t_s + h * (p_cu + p_fe + p_st - g_s * (t_s - t_a) - q_sr) * inv_cs,
+            t_r + h * (p_fcu - g_r * (t_r - t_a) + q_sr) * inv_cr,
+            t_d + h * (p_diode - g_d * (t_d - t_a)) * inv_cd,
+        )
         state = _new_tuple(
             AlternatorState, (i_f_next, i_a, i_b, i_c, theta, v_next, pwm_period, pwm_duty, reg, bat, t_s, t_r, t_d)
         )
@@ -377,9 +394,16 @@ class AlternatorModel(DeviceModel):
             "alt_iron_loss_w": p_fe,
             "alt_stray_loss_w": p_st,
             "alt_rectifier_loss_w": p_diode,
-            "alt_mechanical_loss_w": friction[1] * w,
+            "alt_mechanical_loss_w": friction_nm * w,
         }
         return state, y
+
+    def _speed_terms(self, w: float) -> tuple[float, float, float, float, float, float]:
+        """What depends on the rotor speed ``w`` (>= 0) alone: ``(w, T_friction, tanh(w / w_s), G_s, G_r, G_d)``."""
+        fade = math.tanh(w / self._friction_w)
+        net = self._network
+        g_s, g_r, g_d = net.params.conductances(w) if net is not None else (0.0, 0.0, 0.0)
+        return (w, self._friction_nm * fade + self._windage * w * w, fade, g_s, g_r, g_d)
 
     def _pwm_on_fraction(self, t: float, h: float, x: AlternatorState, duty_now: float) -> tuple[float, int, float]:
         """Share of ``[t, t + h]`` the field switch is on, and the latched PWM period.

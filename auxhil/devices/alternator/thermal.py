@@ -139,9 +139,9 @@ class ThermalNetwork:
 
     def __init__(self, p: ThermalParams) -> None:
         self.params = p
-        self._cs = p.stator_heat_capacity_j_k
-        self._cr = p.rotor_heat_capacity_j_k
-        self._cd = p.diode_heat_capacity_j_k
+        self._inv_cs = 1.0 / p.stator_heat_capacity_j_k
+        self._inv_cr = 1.0 / p.rotor_heat_capacity_j_k
+        self._inv_cd = 1.0 / p.diode_heat_capacity_j_k
         self._gsr = p.stator_rotor_conductance_w_k
         #: memo (omega_m, G_s, G_r, G_d): the speed is often held from frame to frame
         self._g: tuple[float, float, float, float] = (math.nan, 0.0, 0.0, 0.0)
@@ -161,9 +161,9 @@ class ThermalNetwork:
         q_r = gr * (tr - ambient_c)
         q_d = gd * (td - ambient_c)
         return (
-            ts + h * (stator_w - q_s - q_sr) / self._cs,
-            tr + h * (rotor_w - q_r + q_sr) / self._cr,
-            td + h * (diode_w - q_d) / self._cd,
+            ts + h * (stator_w - q_s - q_sr) * self._inv_cs,
+            tr + h * (rotor_w - q_r + q_sr) * self._inv_cr,
+            td + h * (diode_w - q_d) * self._inv_cd,
             q_s + q_r + q_d,
         )
 

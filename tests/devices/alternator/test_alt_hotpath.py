@@ -11,7 +11,9 @@ from auxhil.devices.alternator import max_rotor_speed_rad_s
 from auxhil.devices.alternator.battery import accumulate, source_voltage
 from auxhil.devices.alternator.hilmap import A_CUT_IN, bridge_map, cycle_average
 from auxhil.devices.alternator.loads import load_current
+from auxhil.devices.alternator.losses import IronLoss
 from auxhil.devices.alternator.machine import field_step
+from auxhil.devices.alternator.thermal import ThermalNetwork
 from auxhil.plant.base import SHAFT_ACCEL, SHAFT_SPEED
 from auxhil.signals import RPM_TO_RAD_S
 
@@ -112,3 +114,37 @@ def test_hil_step_obeys_the_field_load_battery_and_friction_laws(power_w: float,
     if i_f == 0.0:
         assert y["alt_current_a"] == 0.0  # no flux, no bridge current (and the field had no current to draw)
         np.testing.assert_allclose(y["alt_torque_nm"], p.machine.friction_torque(w), rtol=1e-12)
+
+
+@pytest.mark.parametrize("fidelity", ["hil", "mil"])
+@pytest.mark.parametrize("rotor_rpm", [0.0, 800.0, 6000.0])
+def test_the_written_out_losses_and_thermal_nodes_are_their_kernels(fidelity: str, rotor_rpm: float) -> None:
+    """The model's step writes out IronLoss.torques and ThermalNetwork.step: equal to them (rtol 1e-12).
+
+    (Written out because the two calls cost about 1 us of a ~6 us hil step; measured with
+    ``bench_hil_step_us`` against the calling version.)"""
+    m = model(fidelity)
+    mp = m.params.machine
+    x = m.initial_state()._replace(i_f=5.0, v_dc=14.0, t_stator=120.0, t_rotor=100.0, t_diode=90.0)
+    w = rotor_rpm * RPM_TO_RAD_S
+    u = dict(BASE_INPUTS, electrical_load_w=1500.0, underhood_temp_c=60.0)
+    u[SHAFT_SPEED] = w
+    u[SHAFT_ACCEL] = 0.0
+    h = 1.6e-3 if fidelity == "hil" else 1.6e-4
+    x1, y = m.step(3 * h, h, x, u)
+    psi = mp.flux_linkage_wb(5.0)
+    r_s = mp.stator_resistance_at(120.0)
+    torques = IronLoss(mp.losses, mp.pole_pairs, mp.friction_smoothing_rad_s).torques(
+        w, psi, y["alt_stator_copper_loss_w"] / r_s
+    )
+    np.testing.assert_allclose([y["alt_iron_loss_w"], y["alt_stray_loss_w"]],
+                               [torques.iron_nm * w, torques.stray_nm * w], rtol=1e-12, atol=1e-12)
+    assert mp.thermal is not None
+    temps = ThermalNetwork(mp.thermal).step(
+        120.0, 100.0, 90.0, h, w, 60.0,
+        y["alt_stator_copper_loss_w"] + y["alt_iron_loss_w"] + y["alt_stray_loss_w"],
+        y["alt_field_copper_loss_w"], y["alt_rectifier_loss_w"],
+    )
+    np.testing.assert_allclose([x1.t_stator, x1.t_rotor, x1.t_diode], temps[:3], rtol=1e-12)
+    assert (y["alt_stator_temp_c"], y["alt_rotor_temp_c"], y["alt_diode_temp_c"]) == (x1.t_stator, x1.t_rotor,
+                                                                                      x1.t_diode)
