@@ -75,45 +75,45 @@ __all__ = ["TWO_PI", "MachineParams", "StatorStep", "SteadyCycle", "field_step",
 class MachineParams:
     """Section ``alternator``: the machine, its bridge and the DC-link capacitor."""
 
-    #: number of rotor poles P, - (thesis 5.2.2: 12)
+    #: number of rotor poles P, - (thesis 5.2.2: 12); range even, [2, 48]
     poles: int
-    #: stator phase resistance R_s, ohm
+    #: stator phase resistance R_s, ohm; range [1e-4, 1] at 20 C
     stator_resistance_ohm: float
-    #: stator leakage inductance L_ls, H
+    #: stator leakage inductance L_ls, H; range [0, 0.01]
     stator_leakage_inductance_h: float
-    #: stator magnetizing inductance L_ms, H
+    #: stator magnetizing inductance L_ms, H; range [1e-7, 0.01]
     stator_magnetizing_inductance_h: float
-    #: field (rotor) winding resistance R_r, ohm
+    #: field (rotor) winding resistance R_r, ohm; range [0.1, 50] at 20 C
     rotor_resistance_ohm: float
-    #: rotor leakage inductance L_lr, H
+    #: rotor leakage inductance L_lr, H; range [0, 10]
     rotor_leakage_inductance_h: float
-    #: rotor magnetizing inductance L_mr, H
+    #: rotor magnetizing inductance L_mr, H; range [1e-3, 10]
     rotor_magnetizing_inductance_h: float
-    #: stator-rotor magnetic coupling coefficient k of L_sr = k sqrt(L_mr L_ms), -
+    #: stator-rotor magnetic coupling coefficient k of L_sr = k sqrt(L_mr L_ms), -; range (0, 1]
     coupling_coefficient: float
-    #: forward drop of one bridge diode V_d, V
+    #: forward drop of one bridge diode V_d, V; range [0, 3]
     diode_forward_drop_v: float
-    #: forward drop of the field's freewheeling diode V_fw, V
+    #: forward drop of the field's freewheeling diode V_fw, V; range [0, 3]
     freewheel_diode_drop_v: float
-    #: capacitance of the DC link between bridge and battery, F
+    #: capacitance of the DC link between bridge and battery, F; range [1e-7, 10]
     dc_link_capacitance_f: float
-    #: bearing and brush friction torque T_f0, Nm
+    #: bearing and brush friction torque T_f0, Nm; range [0, 5]
     friction_torque_nm: float
-    #: speed over which the friction torque builds up (tanh), rad/s
+    #: speed over which the friction torque builds up (tanh), rad/s; range [1e-3, 100]
     friction_smoothing_rad_s: float
-    #: fan windage coefficient k_w of T = k_w omega^2, Nm s^2/rad^2
+    #: fan windage coefficient k_w of T = k_w omega^2, Nm s^2/rad^2; range [0, 1e-4]
     windage_coefficient_nm_s2: float
-    #: rotor, fan and pulley moment of inertia, kg m^2
+    #: rotor, fan and pulley moment of inertia, kg m^2; range [0, 0.1]
     inertia_kg_m2: float
-    #: largest step of the in-cycle (mil) model, s (thesis 5.2.2: 0.15 ms for 1 rad)
+    #: largest step of the in-cycle (mil) model, s (thesis 5.2.2: 0.15 ms for 1 rad); range [1e-7, 1e-3]
     mil_max_step_s: float
-    #: hil bridge map: points along the EMF / DC-voltage axis, -
+    #: hil bridge map: points along the EMF / DC-voltage axis, -; range [8, 200]
     hil_map_points_a: int
-    #: hil bridge map: points along the resistance / reactance axis, -
+    #: hil bridge map: points along the resistance / reactance axis, -; range [2, 50]
     hil_map_points_b: int
-    #: hil bridge map: integration steps per electrical period when the map is generated, -
+    #: hil bridge map: integration steps per electrical period when the map is generated, -; range [36, 2000]
     hil_map_steps_per_period: int
-    #: hil bridge map: lowest DC voltage (plus two diode drops) the map covers, V
+    #: hil bridge map: lowest DC voltage (plus two diode drops) the map covers, V; range [1, 30]
     hil_map_min_dc_voltage_v: float
     #: Zener breakdown voltage of a Zener-diode bridge (load-dump protection, ISO 16750-2 Test B), V; 0 = plain
     #: diodes.  Range 0 or [16, 60]; source: Zener rectifier data sheets (12 V systems: 24-32 V)
