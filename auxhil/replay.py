@@ -14,7 +14,8 @@ outputs:
 * ``out``: a log (format by extension) with every input frame as read and
   the simulator's frames at their cycle times, stamped in log time;
 * ``csv_dir``: ``signals.csv`` as ``auxhil simulate`` writes it (``time_s``
-  from the log's first frame).
+  from the log's first frame), and ``events.jsonl`` with every fault applied
+  or cleared (``faults``: a scenario's schedule, see :mod:`auxhil.replayfaults`).
 
 :func:`replay_many` runs several logs in parallel processes (one output per
 input).  :class:`RealtimePlayer` plays logs onto a bus at their original
@@ -44,9 +45,12 @@ from auxhil.bus.codec import Codec, CodecCounters, SimStatus
 from auxhil.bus.layout import frame_key
 from auxhil.config import Config, config_from_data
 from auxhil.errors import LogError, MissingExtraError
+from auxhil.faults.schedule import ScheduledFault
+from auxhil.faults.session import FaultEvent
 from auxhil.logread import LogSource, log_suffix
 from auxhil.plant.base import Fidelity
 from auxhil.plant.plant import build_plant
+from auxhil.replayfaults import FaultRun
 
 LOG = logging.getLogger(__name__)
 
@@ -85,6 +89,8 @@ class ReplayResult:
     columns: tuple[str, ...] = ()
     #: kept rows (``keep=True``), one per ``every`` steps
     data: np.ndarray | None = None
+    #: every fault applied or cleared, in order
+    events: tuple[FaultEvent, ...] = ()
 
     def column(self, name: str) -> np.ndarray:
         if self.data is None:
@@ -207,13 +213,15 @@ def replay_log(
     keep: bool = False,
     include_inputs: bool = True,
     on_frame: Callable[[can.Message, float], None] | None = None,
+    faults: Sequence[ScheduledFault] = (),
 ) -> ReplayResult:
     """Replay one log offline; see the module doc.
 
     ``channel_roles`` maps a log channel (as text, e.g. ``"0"``) to a bus role;
     frames of other channels go to the role whose mapping subscribes their id.
     ``on_frame(frame, t)`` sees every frame read with its time since the first
-    (``auxhil validate`` takes the measured signals from it).
+    (``auxhil validate`` takes the measured signals from it).  ``faults`` are played
+    on the plant and, with ``out``, on the simulator's frames.
     """
     if every < 1:
         raise LogError(f"--every: expected an integer >= 1, but got {every!r}")
@@ -224,6 +232,8 @@ def replay_log(
     columns = plant.output_names
     result = ReplayResult(path=Path(path), columns=columns)
     role_of = _role_lookup(codec, channel_roles or {})
+    fault_run = FaultRun(plant, codec, faults, frames=out is not None)  # builds nothing without faults
+    step = fault_run.wrap(plant.step)  # plant.step itself without faults
     writer = _LogOut(Path(out), lambda: source.start_s) if out is not None else None
     csv = _CsvStream(Path(csv_dir) / "signals.csv", columns) if csv_dir is not None else None
     kept: list[list[float]] = []
@@ -250,7 +260,7 @@ def replay_log(
                     writer.write(pending)
                 pending = next(it, None)
             t = tick * h
-            y = plant.step(codec.inputs(t))
+            y = step(codec.inputs(t))
             if writer is not None:
                 # stamped at the tick, or at the slack-late input frame just written (time order);
                 # sent by the simulator (Tx) on the channel of the log's bus
@@ -274,6 +284,7 @@ def replay_log(
         if csv is not None:
             csv.close()
             result.csv = csv.path
+        result.events = fault_run.finish(csv_dir)
     result.frames = source.frames
     result.skipped = source.skipped
     result.issues = list(source.issues)

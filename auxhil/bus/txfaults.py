@@ -114,13 +114,16 @@ class TxFaults:
         """Make exactly ``active`` (fault name, full args) take effect from the next send on."""
         for name, args in active:
             self.check(name, args)
+        cycles = {tx_name: cycle_ns for tx_name, (cycle_ns, _) in self._healthy.items()}
+        for name, args in active:
+            if name == "bus.cycle":
+                cycles[args["message"]] = max(1, round(float(args["cycle_s"]) * 1e9))
         for tx_name, tx in self._by_name.items():
-            cycle_ns, alive = self._healthy[tx_name]
             tx.active = True
             tx.fault = None
-            tx.alive = alive
-            if tx.grid.cycle_ns != cycle_ns:
-                tx.grid = _regrid(tx.grid, cycle_ns / 1e9)
+            tx.alive = self._healthy[tx_name][1]
+            if tx.grid.cycle_ns != cycles[tx_name]:  # a grid already at its period keeps its place
+                tx.grid = _regrid(tx.grid, cycles[tx_name])
         for name, args in active:
             self._apply_one(name, args, self.message(args["message"]))
         self.scheduler.rescan()
@@ -129,7 +132,7 @@ class TxFaults:
         if name == "bus.stop":
             tx.active = False
         elif name == "bus.cycle":
-            tx.grid = _regrid(tx.grid, float(args["cycle_s"]))
+            pass  # the grid is set in apply
         elif name == "bus.freeze_counter":
             if tx.alive is not None:
                 frozen = _FrozenAlive.__new__(_FrozenAlive)
@@ -149,7 +152,9 @@ def _fault_of(tx: TxMessage) -> TxFault:
     return tx.fault
 
 
-def _regrid(grid: CycleGrid, cycle_s: float) -> CycleGrid:
-    new = CycleGrid(cycle_s, grid.phase_ticks)
-    new.next_index = 0
+def _regrid(grid: CycleGrid, cycle_ns: int) -> CycleGrid:
+    """A grid of period ``cycle_ns`` whose first send is at its first point at or after the old grid's next one:
+    a new period starts without an extra frame in between (the phase stays)."""
+    new = CycleGrid(cycle_ns / 1e9, grid.phase_ticks)
+    new.next_index = -(-(grid.next_index * grid.cycle_ns) // new.cycle_ns)
     return new

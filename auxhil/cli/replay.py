@@ -43,6 +43,11 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--fidelity", choices=("hil", "mil"), default="hil", help="plant fidelity (default hil)")
     p.add_argument("--skip-bad", action="store_true", help="skip bad records (counted) instead of stopping")
     p.add_argument("--jobs", type=int, metavar="N", help="parallel processes for several logs (default: all cores)")
+    p.add_argument("--faults", type=Path, metavar="FILE",
+                   help="a fault schedule: a YAML list as a scenario's faults: (or a scenario file)")
+    p.add_argument("--fault", action="append", default=[], metavar="NAME@AT_S[,until_s=S][,ARG=VALUE]",
+                   help="one scheduled fault (repeatable), e.g. belt.break@2.0 or "
+                        "alternator.diode_open@1,until_s=2,diode=2; bus.* faults need --out")
     p.add_argument("--channel-role", action="append", default=[], metavar="CH=ROLE",
                    help="frames of log channel CH go to bus role ROLE (main or lin); default: by id")
     rt = p.add_argument_group("real time (--realtime)")
@@ -74,8 +79,14 @@ def _pairs(items: list[str], flag: str) -> dict[str, str]:
 
 def _run(args: argparse.Namespace) -> int:
     from auxhil.replay import log_files
+    from auxhil.replayfaults import fault_schedule
 
     config = load_with_options(args)
+    schedule = fault_schedule(args.faults, args.fault)
+    if schedule and args.realtime:
+        raise ConfigError(["--faults/--fault: expected an offline replay, but got --realtime (the daemon "
+                           "sends the frames there: inject faults into it with auxhil ctl fault)"])
+    args.schedule = schedule
     logs = log_files(args.logs)
     if not logs:
         raise LogError(f"{', '.join(map(str, args.logs))}: expected log files, but found none")
@@ -90,6 +101,7 @@ def _run(args: argparse.Namespace) -> int:
 
 def _offline(args: argparse.Namespace, config: Any, logs: list[Path]) -> int:
     from auxhil.replay import output_paths, replay_many
+    from auxhil.replayfaults import check_schedule
 
     channel_roles = _pairs(args.channel_role, "--channel-role")
     bad_roles = [f"--channel-role {k}={v}: expected role main or lin, but got {v!r}"
@@ -99,10 +111,11 @@ def _offline(args: argparse.Namespace, config: Any, logs: list[Path]) -> int:
     if len(logs) > 1 and args.out is not None and args.out.suffix:
         raise ConfigError([f"--out {args.out}: expected a folder for {len(logs)} logs, but got a file name"])
     outputs = output_paths(logs, args.out, args.csv_dir, args.out_format)
+    check_schedule(args.schedule, config, args.fidelity, frames=args.out is not None)
     start = time.perf_counter()
     results = replay_many(
         logs, config, outputs, jobs=args.jobs, fidelity=args.fidelity, skip_bad=args.skip_bad, every=args.every,
-        channel_roles=channel_roles,
+        channel_roles=channel_roles, faults=args.schedule,
     )
     wall = time.perf_counter() - start
     failed = 0
@@ -128,6 +141,9 @@ def _offline(args: argparse.Namespace, config: Any, logs: list[Path]) -> int:
         for what in (res.out, res.csv):
             if what is not None:
                 sys.stdout.write(f"  wrote {what}\n")
+        for event in res.events:
+            sys.stdout.write(f"  {event.kind} {event.fault} ({event.id}) at tick {event.tick} "
+                             f"({event.time_s:.4f} s)\n")
     if wall > 0 and simulated > 0:
         sys.stdout.write(f"{len(results) - failed} of {len(results)} logs, {simulated:.1f} s simulated in "
                          f"{wall:.2f} s ({simulated / wall:.1f} x real time)\n")
