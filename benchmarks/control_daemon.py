@@ -1,25 +1,43 @@
 """The daemon's frame with its control server busy, against the same run without the server.
 
-Each run is ``auxhil run`` (virtual bus, built-in ECU) for ``--seconds``;
-the frame figures are the daemon's own summary line.  With ``--control``:
+Each run is ``auxhil run`` (virtual bus on a private channel, built-in ECU)
+for ``--seconds``; the frame figures are the daemon's own summary line.  In
+the arm with the server:
 
 * a client process polls ``GET /api/v1/signals`` at 50 Hz;
 * a client process holds ``WS /api/v1/stream`` of 20 signals at 100 Hz and
-  records the largest gap between two messages;
+  records the gaps between two messages;
 * once a second the polling client ``PUT``s an override and records
   ``applied_tick`` minus the tick it read just before (write-to-effect, frames);
 * at the end, 1000 bad requests in a row (unknown names, out of range, no
   token); the frame statistics before and after them are compared.
 
-Runs alternate without/with the server (``--runs`` pairs, medians quoted).
+Arms alternate run by run (without, with, [with on the ``--old`` tree]) so
+that drifting machine load hits them alike; medians of ``--runs`` are quoted.
 
-Usage: ``.venv/bin/python benchmarks/control_daemon.py [--runs 5] [--seconds 20]``
+``--method`` says how the daemon is shielded from the rest of a shared machine
+(the same in every arm):
+
+* ``plain``: nothing;
+* ``pin``: the daemon on CPU ``--daemon-cpu`` (``taskset``), the clients on
+  the others: they compete for the machine, not for the daemon's core;
+* ``rt``: the frame thread at ``runtime.realtime_priority`` 50 (SCHED_FIFO; the
+  server's thread stays a normal one), as a bench PC runs it (needs root).
+
+``--gap-s 60`` adds one run in the arm with the server whose stream is held
+that long: its largest gap, and the gaps over 50 ms, are reported.
+
+Usage (one command; ``--json`` for a machine-readable summary)::
+
+    .venv/bin/python benchmarks/control_daemon.py --runs 5 --seconds 20 --method pin --method rt --gap-s 60
+    .venv/bin/python benchmarks/control_daemon.py --old /tmp/ctl_old     # the same arms on an older tree too
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import re
 import signal
 import statistics
@@ -27,6 +45,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -34,6 +53,7 @@ POLLER = r"""
 import httpx, json, sys, time
 base, token, seconds = sys.argv[1], sys.argv[2], float(sys.argv[3])
 lat, n = [], 0
+anon = httpx.Client(base_url=base, timeout=5)  # the no-token requests, on a kept-alive connection too
 with httpx.Client(base_url=base, headers={"Authorization": f"Bearer {token}"}, timeout=5) as c:
     end = time.monotonic() + seconds
     nxt = time.monotonic()
@@ -48,16 +68,19 @@ with httpx.Client(base_url=base, headers={"Authorization": f"Bearer {token}"}, t
             lat.append(a["applied_tick"] - s["tick"])
         nxt += 0.02
         time.sleep(max(0.0, nxt - time.monotonic()))
+    time.sleep(0.5)
     before = c.get("/api/v1/status").json()["loop"]["frame"]
     bad = 0
+    t0 = time.monotonic()
     for i in range(1000):
         r = [lambda: c.put("/api/v1/overrides/no_such_input", json={"value": 1}),
              lambda: c.put("/api/v1/overrides/engine_speed_rpm", json={"value": 1e9}),
-             lambda: httpx.get(base + "/api/v1/signals")][i % 3]()
+             lambda: anon.get("/api/v1/signals")][i % 3]()
         bad += r.status_code >= 400
-    time.sleep(0.3)
+    bad_s = time.monotonic() - t0
+    time.sleep(0.5)  # the status is refreshed once a second
     after = c.get("/api/v1/status").json()["loop"]["frame"]
-print(json.dumps({"polls": n, "latency_frames": lat, "bad": bad, "before": before, "after": after}))
+print(json.dumps({"polls": n, "latency_frames": lat, "bad": bad, "bad_s": bad_s, "before": before, "after": after}))
 """
 
 STREAMER = r"""
@@ -80,63 +103,163 @@ with connect(url.replace("http", "ws", 1).replace("/?token=", f"/api/v1/stream?s
             gaps.append(now - last)
         last = now
         n += 1
-print(json.dumps({"messages": n, "max_gap_ms": max(gaps) * 1e3 if gaps else None}))
+print(json.dumps({"messages": n, "seconds": seconds, "max_gap_ms": max(gaps) * 1e3 if gaps else None,
+                  "gaps_over_50ms": sum(g > 0.05 for g in gaps)}))
 """
 
-SUMMARY = re.compile(r"compute median/p99/max (\d+)/(\d+)/(\d+) us")
+SUMMARY = re.compile(r"compute median/p99/max (\d+)/(\d+)/(\d+) us .*? late max (\d+) us overruns (\d+)")
 
 
-def one_run(seconds: float, control: bool) -> dict:
-    args = [sys.executable, "-m", "auxhil", "run", "--quiet", "--duration", str(seconds + (30 if control else 0))]
+def _cpus() -> list[int]:
+    return sorted(os.sched_getaffinity(0))
+
+
+def prefixes(method: str, daemon_cpu: int) -> tuple[list[str], list[str]]:
+    """The command prefixes of the daemon and of the clients for ``method``."""
+    if method != "pin":
+        return [], []
+    others = [c for c in _cpus() if c != daemon_cpu] or [daemon_cpu]
+    return ["taskset", "-c", str(daemon_cpu)], ["taskset", "-c", ",".join(map(str, others))]
+
+
+#: further ``--set KEY=VALUE`` for the daemon in every arm (``--daemon-set``)
+DAEMON_SETS: list[str] = []
+
+
+def one_run(seconds: float, control: bool, method: str, daemon_cpu: int, tree: Path | None = None,
+            stream_s: float | None = None) -> dict[str, Any]:
+    """One daemon run; with ``control`` the clients run against it for ``stream_s`` (default ``seconds - 1.5``)."""
+    d_pre, c_pre = prefixes(method, daemon_cpu)
+    client_s = stream_s if stream_s is not None else seconds - 1.5
+    args = [*d_pre, sys.executable, "-m", "auxhil", "run", "--quiet", "--duration", str(client_s + 30 if control
+                                                                                        else seconds),
+            "--set", f"bus.channel=ctl-bench-{os.getpid()}"]
+    if method == "rt":
+        args += ["--set", "runtime.realtime_priority=50"]
+    for item in DAEMON_SETS:
+        args += ["--set", item]
     if control:
         args += ["--control", "127.0.0.1:0"]
-    daemon = subprocess.Popen(args, cwd=ROOT, stderr=subprocess.PIPE, text=True)
+    env = dict(os.environ)
+    if tree is not None:
+        env["PYTHONPATH"] = str(tree)
+    daemon = subprocess.Popen(args, cwd=tree or ROOT, stderr=subprocess.PIPE, text=True, env=env)
     assert daemon.stderr is not None
-    result: dict = {}
+    result: dict[str, Any] = {}
     if control:
-        url = daemon.stderr.readline().split()[1]
+        line = daemon.stderr.readline()
+        while not line.startswith("control: "):
+            assert line, "the daemon ended before it announced its control server"
+            line = daemon.stderr.readline()
+        url = line.split()[1]
         base, token = url.split("/?token=")
         time.sleep(0.5)
-        poller = subprocess.Popen([sys.executable, "-c", POLLER, base, token, str(seconds - 1.5)],
+        poller = subprocess.Popen([*c_pre, sys.executable, "-c", POLLER, base, token, str(client_s)],
                                   stdout=subprocess.PIPE, text=True)
-        streamer = subprocess.Popen([sys.executable, "-c", STREAMER, url, str(seconds - 1.5)],
+        streamer = subprocess.Popen([*c_pre, sys.executable, "-c", STREAMER, url, str(client_s)],
                                     stdout=subprocess.PIPE, text=True)
-        result["poller"] = json.loads(poller.communicate(timeout=seconds + 60)[0])
-        result["stream"] = json.loads(streamer.communicate(timeout=seconds + 60)[0])
+        result["poller"] = json.loads(poller.communicate(timeout=client_s + 120)[0])
+        result["stream"] = json.loads(streamer.communicate(timeout=client_s + 120)[0])
         daemon.send_signal(signal.SIGTERM)  # the clients are done: stop it (summary on stderr)
-    err = daemon.communicate(timeout=seconds + 60)[1]
+    err = daemon.communicate(timeout=seconds + 120)[1]
     m = SUMMARY.search(err)
     assert m, err
-    result["median_us"], result["p99_us"] = int(m.group(1)), int(m.group(2))
+    result.update(median_us=int(m.group(1)), p99_us=int(m.group(2)), max_us=int(m.group(3)),
+                  late_max_us=int(m.group(4)), overruns=int(m.group(5)))
     return result
+
+
+def _arm_summary(runs: list[dict[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {
+        "p99_us": [r["p99_us"] for r in runs],
+        "median_us": [r["median_us"] for r in runs],
+        "overruns": [r["overruns"] for r in runs],
+        "p99_median_us": statistics.median(r["p99_us"] for r in runs),
+        "median_median_us": statistics.median(r["median_us"] for r in runs),
+    }
+    if runs and "poller" in runs[0]:
+        lat = [x for r in runs for x in r["poller"]["latency_frames"]]
+        out["write_to_effect_frames"] = {"median": statistics.median(lat), "max": max(lat), "writes": len(lat)}
+        out["stream_max_gap_ms"] = max(r["stream"]["max_gap_ms"] for r in runs)
+        out["bad_requests"] = [{
+            "refused": r["poller"]["bad"], "seconds": round(r["poller"]["bad_s"], 2),
+            "overruns": [r["poller"]["before"]["overruns"], r["poller"]["after"]["overruns"]],
+            "recent_p99_us": [r["poller"]["before"]["recent_p99_us"], r["poller"]["after"]["recent_p99_us"]],
+        } for r in runs]
+    return out
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=5)
-    ap.add_argument("--seconds", type=float, default=20.0)
+    ap.add_argument("--runs", type=int, default=5, help="interleaved runs per arm (default 5)")
+    ap.add_argument("--seconds", type=float, default=20.0, help="length of one run, s (default 20)")
+    ap.add_argument("--method", action="append", choices=("plain", "pin", "rt"),
+                    help="how the daemon is shielded (repeatable; default plain)")
+    ap.add_argument("--daemon-cpu", type=int, default=_cpus()[-1], help="the daemon's CPU with --method pin")
+    ap.add_argument("--gap-s", type=float, default=0.0, help="one more run with the stream held this long (60)")
+    ap.add_argument("--old", type=Path, metavar="DIR", help="an older tree (git archive): its daemon as a third arm")
+    ap.add_argument("--daemon-set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a parameter override for the daemon in every arm, e.g. runtime.cpu_affinity=[1]")
+    ap.add_argument("--json", action="store_true", help="print one JSON summary instead of lines")
     a = ap.parse_args()
-    off, on = [], []
-    for i in range(a.runs):
-        off.append(one_run(a.seconds, False))
-        on.append(one_run(a.seconds, True))
-        print(f"run {i + 1}: without p99 {off[-1]['p99_us']} us, with p99 {on[-1]['p99_us']} us, "
-              f"stream max gap {on[-1]['stream']['max_gap_ms']:.1f} ms", flush=True)
-    p99_off = statistics.median(r["p99_us"] for r in off)
-    p99_on = statistics.median(r["p99_us"] for r in on)
-    lat = [x for r in on for x in r["poller"]["latency_frames"]]
-    print(f"frame compute p99, medians of {a.runs} interleaved runs: without the server {p99_off:.0f} us, "
-          f"with it (50 Hz polling + 20 signals streamed at 100 Hz) {p99_on:.0f} us: ratio {p99_on / p99_off:.2f}")
-    print(f"frame compute median: without {statistics.median(r['median_us'] for r in off):.0f} us, "
-          f"with {statistics.median(r['median_us'] for r in on):.0f} us")
-    print(f"write-to-effect (applied_tick - tick read just before): median {statistics.median(lat)} frames, "
-          f"max {max(lat)} over {len(lat)} writes")
-    print(f"stream: largest gap between messages {max(r['stream']['max_gap_ms'] for r in on):.1f} ms over "
-          f"{a.runs} x {a.seconds - 1.5:.0f} s at 100 Hz")
-    for r in on:
-        b, f = r["poller"]["before"], r["poller"]["after"]
-        print(f"1000 bad requests ({r['poller']['bad']} refused): overruns {b['overruns']} -> {f['overruns']}, "
-              f"recent p99 {b['recent_p99_us']:.0f} -> {f['recent_p99_us']:.0f} us")
+    DAEMON_SETS.extend(a.daemon_set)
+    load0 = os.getloadavg()
+    summary: dict[str, Any] = {"runs": a.runs, "seconds": a.seconds, "daemon_set": a.daemon_set, "methods": {}}
+    for method in a.method or ["plain"]:
+        arms: dict[str, list[dict[str, Any]]] = {"without": [], "with": []}
+        if a.old is not None:
+            arms["with_old"] = []
+        for i in range(a.runs):
+            arms["without"].append(one_run(a.seconds, False, method, a.daemon_cpu))
+            arms["with"].append(one_run(a.seconds, True, method, a.daemon_cpu))
+            if a.old is not None:
+                arms["with_old"].append(one_run(a.seconds, True, method, a.daemon_cpu, tree=a.old))
+            if not a.json:
+                print(f"[{method}] run {i + 1}: p99 without {arms['without'][-1]['p99_us']} us, with "
+                      f"{arms['with'][-1]['p99_us']} us" + (f", with (old) {arms['with_old'][-1]['p99_us']} us"
+                                                           if a.old is not None else "")
+                      + f"; load {os.getloadavg()[0]:.1f}", flush=True)
+        res = {arm: _arm_summary(runs) for arm, runs in arms.items()}
+        res["ratio_p99"] = res["with"]["p99_median_us"] / res["without"]["p99_median_us"]
+        if a.old is not None:
+            res["ratio_p99_old"] = res["with_old"]["p99_median_us"] / res["without"]["p99_median_us"]
+        if a.gap_s > 0:
+            long = one_run(a.gap_s + 1.5, True, method, a.daemon_cpu, stream_s=a.gap_s)
+            res["long_stream"] = {**long["stream"], "p99_us": long["p99_us"], "overruns": long["overruns"]}
+        summary["methods"][method] = res
+        if not a.json:
+            _print(method, res, a)
+    summary["loadavg"] = {"start": load0, "end": os.getloadavg()}
+    if a.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(f"load average (1, 5, 15 min): start {', '.join(f'{v:.1f}' for v in load0)}; "
+              f"end {', '.join(f'{v:.1f}' for v in summary['loadavg']['end'])}")
+
+
+def _print(method: str, res: dict[str, Any], a: argparse.Namespace) -> None:
+    w, o = res["with"], res["without"]
+    print(f"[{method}] frame compute p99, medians of {a.runs} interleaved runs: without the server "
+          f"{o['p99_median_us']:.0f} us, with it (50 Hz polling + 20 signals streamed at 100 Hz) "
+          f"{w['p99_median_us']:.0f} us: ratio {res['ratio_p99']:.2f} (goal <= 1.1)")
+    if "with_old" in res:
+        print(f"[{method}] the old tree with the server: {res['with_old']['p99_median_us']:.0f} us: ratio "
+              f"{res['ratio_p99_old']:.2f}")
+    print(f"[{method}] frame compute median: without {o['median_median_us']:.0f} us, "
+          f"with {w['median_median_us']:.0f} us; overruns without {o['overruns']}, with {w['overruns']}")
+    lat = w["write_to_effect_frames"]
+    print(f"[{method}] write-to-effect (applied_tick - tick read just before): median {lat['median']} frames, "
+          f"max {lat['max']} over {lat['writes']} writes")
+    print(f"[{method}] stream: largest gap between messages {w['stream_max_gap_ms']:.1f} ms over {a.runs} x "
+          f"{a.seconds - 1.5:.0f} s at 100 Hz")
+    for b in w["bad_requests"]:
+        print(f"[{method}] 1000 bad requests ({b['refused']} refused in {b['seconds']} s): overruns "
+              f"{b['overruns'][0]} -> {b['overruns'][1]}, recent p99 {b['recent_p99_us'][0]:.0f} -> "
+              f"{b['recent_p99_us'][1]:.0f} us")
+    if "long_stream" in res:
+        s = res["long_stream"]
+        print(f"[{method}] {s['seconds']:.0f} s stream at 100 Hz: {s['messages']} messages, largest gap "
+              f"{s['max_gap_ms']:.1f} ms, {s['gaps_over_50ms']} gaps over 50 ms (goal: none)")
 
 
 if __name__ == "__main__":

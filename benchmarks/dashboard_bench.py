@@ -13,12 +13,24 @@
 The daemon is ``auxhil run --control 127.0.0.1:0`` with its built-in ECU on a
 private virtual channel; Chromium is Debian's (``/usr/bin/chromium``).
 
-Usage: ``.venv/bin/python benchmarks/dashboard_bench.py [--pairs 5] [--phase-s 7.5]``
+On a 2-core machine the browser's own CPU competes with the daemon's.  ``--method``
+says how the daemon is shielded from it, the same in both phases:
+
+* ``plain``: nothing (the browser and the daemon share every core);
+* ``pin``: the daemon on CPU ``--daemon-cpu`` (``taskset``), this script, its
+  Playwright driver and Chromium on the other CPUs;
+* ``rt``: the daemon's frame thread at ``runtime.realtime_priority`` 50
+  (SCHED_FIFO, needs root), the browser anywhere.
+
+Usage (one command; ``--json`` for a machine-readable summary)::
+
+    .venv/bin/python benchmarks/dashboard_bench.py --runs 5 --method pin --method rt
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import re
 import statistics
@@ -49,10 +61,14 @@ FPS = """async (seconds) => {
 }"""
 
 
-def start_daemon() -> tuple[subprocess.Popen[str], str, str]:
+def start_daemon(method: str, daemon_cpu: int, sets: list[str]) -> tuple[subprocess.Popen[str], str, str]:
+    prefix = ["taskset", "-c", str(daemon_cpu)] if method == "pin" else []
+    extra = ["--set", "runtime.realtime_priority=50"] if method == "rt" else []
+    for item in sets:
+        extra += ["--set", item]
     proc = subprocess.Popen(
-        [sys.executable, "-m", "auxhil", "run", "--control", "127.0.0.1:0", "--quiet",
-         "--set", f"bus.channel=dash-bench-{os.getpid()}"],
+        [*prefix, sys.executable, "-m", "auxhil", "run", "--control", "127.0.0.1:0", "--quiet",
+         "--set", f"bus.channel=dash-bench-{os.getpid()}", *extra],
         cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
     )
     assert proc.stderr is not None
@@ -74,12 +90,12 @@ def p99_us(http: httpx.Client) -> float:
     return float(http.get("/status").json()["loop"]["frame"]["recent_p99_us"])
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--pairs", type=int, default=5, help="interleaved phase pairs (without, with the page)")
-    ap.add_argument("--phase-s", type=float, default=7.5, help="length of one phase, s (> 6.6 s, the ring)")
-    args = ap.parse_args()
-    proc, base, token = start_daemon()
+def measure(method: str, runs: int, phase_s: float, daemon_cpu: int, sets: list[str]) -> dict[str, Any]:
+    """One daemon: the render rate, then ``runs`` interleaved phase pairs without and with the page."""
+    all_cpus = set(os.sched_getaffinity(0))
+    if method == "pin":  # this process and what it starts (the Playwright driver, Chromium) off the daemon's CPU
+        os.sched_setaffinity(0, (all_cpus - {daemon_cpu}) or all_cpus)
+    proc, base, token = start_daemon(method, daemon_cpu, sets)
     http = httpx.Client(base_url=base + "/api/v1", headers={"Authorization": f"Bearer {token}"}, timeout=10)
     try:
         meta = http.get("/meta").json()
@@ -91,29 +107,62 @@ def main() -> None:
             browser = p.chromium.launch(executable_path="/usr/bin/chromium", args=args_)
             page = open_page(browser, f"{base}/?token={token}", layout)
             page.wait_for_timeout(2000)  # the stream is up, the history fills
-            result = page.evaluate(FPS, 5)
-            print(f"render: 20 signals in 4 plots at 50 Hz: {result['fps']:.1f} frames/s over 5 s "
-                  f"(requestAnimationFrame), plots redrawn {result['redraws']:.1f} times/s, "
-                  f"{result['samples']} samples in the history")
+            render = page.evaluate(FPS, 5)
             page.close()
             without: list[float] = []
             with_page: list[float] = []
-            for _ in range(args.pairs):
-                time.sleep(args.phase_s)
+            for _ in range(runs):
+                time.sleep(phase_s)
                 without.append(p99_us(http))
                 page = open_page(browser, f"{base}/?token={token}", layout)
-                time.sleep(args.phase_s)
+                time.sleep(phase_s)
                 with_page.append(p99_us(http))
                 page.close()
             browser.close()
-        a, b = statistics.median(without), statistics.median(with_page)
-        print(f"frame p99 without the page: {', '.join(f'{v:.0f}' for v in without)} us, median {a:.0f} us")
-        print(f"frame p99 with the page:    {', '.join(f'{v:.0f}' for v in with_page)} us, median {b:.0f} us")
-        print(f"ratio with/without: {b / a:.2f} (goal <= 1.1)")
     finally:
         http.close()
         proc.terminate()
         proc.communicate(timeout=20)
+        os.sched_setaffinity(0, all_cpus)
+    a, b = statistics.median(without), statistics.median(with_page)
+    return {"render": render, "p99_without_us": without, "p99_with_us": with_page,
+            "median_without_us": a, "median_with_us": b, "ratio": b / a}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", "--pairs", type=int, default=5, dest="runs",
+                    help="interleaved phase pairs (without, with the page); default 5")
+    ap.add_argument("--phase-s", type=float, default=7.5, help="length of one phase, s (> 6.6 s, the ring)")
+    ap.add_argument("--method", action="append", choices=("plain", "pin", "rt"),
+                    help="how the daemon is shielded from the browser (repeatable; default plain)")
+    ap.add_argument("--daemon-cpu", type=int, default=sorted(os.sched_getaffinity(0))[-1],
+                    help="the daemon's CPU with --method pin")
+    ap.add_argument("--daemon-set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a parameter override for the daemon, e.g. runtime.cpu_affinity=[1]")
+    ap.add_argument("--json", action="store_true", help="print one JSON summary instead of lines")
+    args = ap.parse_args()
+    load0 = os.getloadavg()
+    summary: dict[str, Any] = {"runs": args.runs, "phase_s": args.phase_s, "daemon_set": args.daemon_set,
+                               "methods": {}}
+    for method in args.method or ["plain"]:
+        res = measure(method, args.runs, args.phase_s, args.daemon_cpu, args.daemon_set)
+        res["loadavg"] = os.getloadavg()
+        summary["methods"][method] = res
+        if not args.json:
+            r = res["render"]
+            print(f"[{method}] render: 20 signals in 4 plots at 50 Hz: {r['fps']:.1f} frames/s over 5 s "
+                  f"(requestAnimationFrame), plots redrawn {r['redraws']:.1f} times/s, "
+                  f"{r['samples']} samples in the history")
+            print(f"[{method}] frame p99 without the page: {', '.join(f'{v:.0f}' for v in res['p99_without_us'])} us, "
+                  f"median {res['median_without_us']:.0f} us")
+            print(f"[{method}] frame p99 with the page:    {', '.join(f'{v:.0f}' for v in res['p99_with_us'])} us, "
+                  f"median {res['median_with_us']:.0f} us")
+            print(f"[{method}] ratio with/without: {res['ratio']:.2f} (goal <= 1.1); load average "
+                  f"{res['loadavg'][0]:.1f}", flush=True)
+    summary["loadavg"] = {"start": load0, "end": os.getloadavg()}
+    if args.json:
+        print(json.dumps(summary, indent=2))
 
 
 if __name__ == "__main__":

@@ -40,6 +40,7 @@ import difflib
 import json
 import logging
 import math
+import os
 import socket
 import threading
 import time
@@ -363,6 +364,7 @@ class ControlServer:
         allow_remote: bool = False,
         allow_hosts: Iterable[str] = (),
         answer_timeout_s: float = 2.0,
+        cpus: Iterable[int] = (),
     ) -> None:
         if not allow_remote and not is_loopback(host):
             raise ControlError(
@@ -375,6 +377,8 @@ class ControlServer:
         self.token = token if token is not None else read_token(token_file) if token_file else new_token()
         self.allow_hosts = tuple(allow_hosts)
         self.answer_timeout_s = answer_timeout_s
+        #: the CPUs the server's thread (and the threads it starts) may run on; () = the process's
+        self.cpus = tuple(cpus)
         self.port = 0
         self._server: uvicorn.Server | None = None
         self._thread: threading.Thread | None = None
@@ -410,7 +414,7 @@ class ControlServer:
         )
         server = uvicorn.Server(config)
         self._server = server
-        self._thread = threading.Thread(target=server.run, kwargs={"sockets": [sock]}, name="auxhil-control",
+        self._thread = threading.Thread(target=self._serve, args=(server, sock), name="auxhil-control",
                                         daemon=True)
         self._thread.start()
         end = time.monotonic() + timeout_s
@@ -420,6 +424,14 @@ class ControlServer:
                 raise ControlError(f"control: expected the server to start within {timeout_s} s, but it did not")
             time.sleep(0.005)
         LOG.info("control server on %s", self.url)
+
+    def _serve(self, server: uvicorn.Server, sock: socket.socket) -> None:
+        if self.cpus:  # this thread only (Linux): the frame thread keeps its own CPUs
+            try:
+                os.sched_setaffinity(0, self.cpus)
+            except (OSError, AttributeError) as err:
+                LOG.warning("control: could not pin the server to CPUs %s: %s", list(self.cpus), err)
+        server.run(sockets=[sock])
 
     def stop(self) -> None:
         if self._server is not None:

@@ -14,8 +14,10 @@ device states carried over as a SIGHUP reload does.
 from __future__ import annotations
 
 import logging
+import os
+import sys
 import threading
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -39,6 +41,12 @@ LOG = logging.getLogger(__name__)
 
 #: how long a parameter write waits for the loop to take the new plant, s
 SWAP_TIMEOUT_S = 5.0
+#: the interpreter's switch interval while the server runs, s.  A thread waiting for the GIL makes its
+#: holder drop it after this long: the frame thread, waking while the server's thread runs Python (a
+#: request, a stream message), waits at most this long instead of the default 5 ms (three frames lost).
+#: It stays above what the frame itself holds the GIL for (warm-up 0.3 ms + compute, p99 under 0.5 ms),
+#: so that the server's thread never cuts a frame short.
+CONTROL_SWITCH_INTERVAL_S = 1e-3
 
 
 @dataclass(frozen=True)
@@ -72,6 +80,23 @@ def parse_address(text: str) -> tuple[str, int]:
     if not 0 <= number <= 65535:
         raise ConfigError([f"--control: expected [HOST:]PORT with PORT in 0..65535, but got {text!r}"])
     return host, number
+
+
+def server_cpus(frame_cpus: Sequence[int]) -> tuple[int, ...]:
+    """The CPUs for the control server's threads: the process's CPUs but the frame thread's.
+
+    With ``runtime.cpu_affinity`` the frame thread has its core(s); the server
+    then never runs there (where it would take the core the frame wakes on and
+    leave it with cold caches).  () = no pinning: no affinity configured, or
+    no other CPU left.
+    """
+    if not frame_cpus:
+        return ()
+    try:
+        available = os.sched_getaffinity(0)
+    except (OSError, AttributeError):
+        return ()
+    return tuple(sorted(available - set(frame_cpus)))
 
 
 def events_path_of(record: Path) -> Path:
@@ -145,6 +170,7 @@ class ControlPart:
             params=self.writer,
             sink=self.sink,
         )
+        self._switch: float | None = None  # the switch interval before the server started
         self.server: ControlServer | None = None if not options.serve else ControlServer(
             self.hub,
             host=options.host,
@@ -152,6 +178,7 @@ class ControlPart:
             token_file=options.token_file,
             allow_remote=options.allow_remote,
             allow_hosts=options.allow_hosts,
+            cpus=server_cpus(config.runtime.cpu_affinity),
         )
 
     def start(self, announce: Callable[[str], object] | None = None) -> None:
@@ -159,6 +186,8 @@ class ControlPart:
         if self.server is None:
             return
         self.server.start()
+        self._switch = sys.getswitchinterval()
+        sys.setswitchinterval(min(self._switch, CONTROL_SWITCH_INTERVAL_S))
         line = f"control: {self.server.url_with_token}"
         LOG.info("control server listening on %s", self.server.url)
         if announce is not None:
@@ -167,6 +196,9 @@ class ControlPart:
     def stop(self) -> None:
         if self.server is not None:
             self.server.stop()
+            if self._switch is not None:
+                sys.setswitchinterval(self._switch)
+                self._switch = None
         close = getattr(self.sink, "close", None)
         if close is not None:
             close()

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import io
 import json
+import os
 import re
+import sys
 import threading
 import time
 from collections.abc import Iterator
@@ -15,7 +17,14 @@ import pytest
 
 from auxhil.config import load_config
 from auxhil.errors import ConfigError
-from auxhil.runtime.control import ControlOptions, events_path_of, parse_address
+from auxhil.runtime.control import (
+    CONTROL_SWITCH_INTERVAL_S,
+    ControlOptions,
+    ControlPart,
+    events_path_of,
+    parse_address,
+    server_cpus,
+)
 from auxhil.runtime.daemon import Daemon
 from auxhil.scenario import load_scenario
 
@@ -250,3 +259,32 @@ def test_a_load_dump_through_the_api_lifts_the_b_plus_terminal_and_clearing_it_r
     out = running.signals()["outputs"]
     assert out["alt_voltage_v"] == pytest.approx(out["battery_voltage_v"], abs=0.05)  # B+ is the battery again
     assert running.http.get("/api/v1/faults").json()["active"] == []
+
+
+def test_the_server_runs_off_the_frame_threads_cpus() -> None:
+    cpus = sorted(os.sched_getaffinity(0))
+    assert server_cpus(()) == ()  # no runtime.cpu_affinity: nothing pinned
+    assert server_cpus((cpus[0],)) == tuple(cpus[1:])
+    assert server_cpus(tuple(cpus)) == ()  # no CPU left for it: not pinned either
+
+
+@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="needs two CPUs to split them")
+def test_with_a_pinned_frame_the_server_thread_takes_the_other_cpus() -> None:
+    cpus = sorted(os.sched_getaffinity(0))
+    config = load_config(None, {"runtime.cpu_affinity": [cpus[0]]})
+    part = ControlPart(ControlOptions(port=0), config, ("time_s",))
+    before = sys.getswitchinterval()
+    part.start()
+    try:
+        assert part.server is not None and part.server._thread is not None
+        tid = part.server._thread.native_id
+        assert tid is not None
+        assert os.sched_getaffinity(tid) == set(cpus[1:])  # the server's thread alone: the caller keeps its CPUs
+        assert os.sched_getaffinity(0) == set(cpus)
+        # a thread waiting for the GIL makes the server drop it within 1 ms, not the default 5 ms
+        assert sys.getswitchinterval() == pytest.approx(min(before, CONTROL_SWITCH_INTERVAL_S))
+        assert httpx.get(part.server.url + "/api/v1/signals",
+                         headers={"Authorization": f"Bearer {part.server.token}"}).status_code == 200
+    finally:
+        part.stop()
+    assert sys.getswitchinterval() == before
