@@ -69,6 +69,7 @@ from auxhil.control.errors import (
     unknown,
 )
 from auxhil.control.events import jsonable
+from auxhil.control.fastjson import frame_message, quoted, signals_answer
 from auxhil.control.hub import Answer, Hub
 from auxhil.control.security import Guard, is_loopback, new_token, read_token
 from auxhil.control.stimuli import build_stimulus
@@ -116,7 +117,8 @@ class _Api:
         snap = self.hub.snapshot
         if snap is None:
             return {"tick": None, "time_s": None, "inputs": {}, "outputs": {}}
-        return {"tick": snap.tick, "time_s": snap.time_s, "inputs": snap.inputs, "outputs": snap.outputs}
+        return Response(signals_answer(snap.tick, snap.time_s, snap.inputs, snap.outputs),
+                        media_type="application/json")
 
     async def meta(self, request: Request) -> Any:
         """What the dashboard needs to draw its fields: units, physical ranges (null = unbounded), descriptions."""
@@ -224,15 +226,16 @@ class _Api:
         period = 1.0 / rate
         deadline = loop.time()
         last = None
+        keys = [quoted(n) for n in names]  # escaped once per connection
+        nan = math.nan
         try:
             while True:
                 snap = self.hub.snapshot
                 if snap is not None and snap.tick != last:
                     last = snap.tick
                     out, inp = snap.outputs, snap.inputs
-                    values = {n: out[n] if n in out else inp.get(n, math.nan) for n in names}
-                    await ws.send_text(json.dumps(
-                        {"tick": snap.tick, "time_s": snap.time_s, "values": jsonable(values)}, allow_nan=False))
+                    values = [out[n] if n in out else inp.get(n, nan) for n in names]
+                    await ws.send_text(frame_message(snap.tick, snap.time_s, keys, values))
                 deadline += period
                 delay = deadline - loop.time()
                 if delay < -period:  # a stall: pick up the grid from now, no burst of stale frames
