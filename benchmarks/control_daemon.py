@@ -1,19 +1,24 @@
 """The daemon's frame with its control server busy, against the same run without the server.
 
-Each run is ``auxhil run`` (virtual bus on a private channel, built-in ECU)
-for ``--seconds``; the frame figures are the daemon's own summary line.  In
-the arm with the server:
+Each run is ``auxhil run`` (virtual bus on a private channel, built-in ECU
+holding one operating point, ``steady_drive.yaml``: the frame's compute time
+depends on the operating point, so a drive cycle would make arms that cover
+different parts of it differ by that alone) for ``--seconds``; the frame
+figures are the daemon's own summary line.  In the arm with the server:
 
 * a client process polls ``GET /api/v1/signals`` at 50 Hz;
 * a client process holds ``WS /api/v1/stream`` of 20 signals at 100 Hz and
   records the gaps between two messages;
-* once a second the polling client ``PUT``s an override and records
+* once a second the polling client ``PUT``s an override (the steady drive's own
+  electrical load: the plant's work stays the same) and records
   ``applied_tick`` minus the tick it read just before (write-to-effect, frames);
-* at the end, 1000 bad requests in a row (unknown names, out of range, no
-  token); the frame statistics before and after them are compared.
+* in a run of its own (arm ``bad``), after ``--seconds`` of quiet, 1000 bad
+  requests in a row (unknown names, out of range, no token); the frame
+  statistics before and after them are compared.
 
-Arms alternate run by run (without, with, [with on the ``--old`` tree]) so
-that drifting machine load hits them alike; medians of ``--runs`` are quoted.
+Arms alternate run by run (without, with, bad, [with and bad on the ``--old``
+tree]) so that drifting machine load hits them alike; medians of ``--runs``
+are quoted.
 
 ``--method`` says how the daemon is shielded from the rest of a shared machine
 (the same in every arm):
@@ -48,12 +53,15 @@ from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
+#: the built-in ECU's drive in every arm: an operating point held (see the file)
+STEADY = Path(__file__).resolve().parent / "steady_drive.yaml"
+#: the override the poller writes: the steady drive's own load, so that the plant's work does not change
+OVERRIDE_W = 1200.0
 
 POLLER = r"""
 import httpx, json, sys, time
-base, token, seconds = sys.argv[1], sys.argv[2], float(sys.argv[3])
+base, token, seconds, value = sys.argv[1], sys.argv[2], float(sys.argv[3]), float(sys.argv[4])
 lat, n = [], 0
-anon = httpx.Client(base_url=base, timeout=5)  # the no-token requests, on a kept-alive connection too
 with httpx.Client(base_url=base, headers={"Authorization": f"Bearer {token}"}, timeout=5) as c:
     end = time.monotonic() + seconds
     nxt = time.monotonic()
@@ -64,11 +72,19 @@ with httpx.Client(base_url=base, headers={"Authorization": f"Bearer {token}"}, t
         now = time.monotonic()
         if now - last_write > 1.0 and s["tick"] is not None:
             last_write = now
-            a = c.put("/api/v1/overrides/electrical_load_w", json={"value": 900 + (n % 7)}).json()
+            a = c.put("/api/v1/overrides/electrical_load_w", json={"value": value}).json()
             lat.append(a["applied_tick"] - s["tick"])
         nxt += 0.02
         time.sleep(max(0.0, nxt - time.monotonic()))
-    time.sleep(0.5)
+print(json.dumps({"polls": n, "latency_frames": lat}))
+"""
+
+BAD = r"""
+import httpx, json, sys, time
+base, token, seconds = sys.argv[1], sys.argv[2], float(sys.argv[3])
+anon = httpx.Client(base_url=base, timeout=5)  # the no-token requests, on a kept-alive connection too
+with httpx.Client(base_url=base, headers={"Authorization": f"Bearer {token}"}, timeout=5) as c:
+    time.sleep(seconds)  # the ring of recent frames holds only frames without requests
     before = c.get("/api/v1/status").json()["loop"]["frame"]
     bad = 0
     t0 = time.monotonic()
@@ -78,9 +94,9 @@ with httpx.Client(base_url=base, headers={"Authorization": f"Bearer {token}"}, t
              lambda: anon.get("/api/v1/signals")][i % 3]()
         bad += r.status_code >= 400
     bad_s = time.monotonic() - t0
-    time.sleep(0.5)  # the status is refreshed once a second
+    time.sleep(1.1)  # the status is refreshed once a second
     after = c.get("/api/v1/status").json()["loop"]["frame"]
-print(json.dumps({"polls": n, "latency_frames": lat, "bad": bad, "bad_s": bad_s, "before": before, "after": after}))
+print(json.dumps({"bad": bad, "bad_s": bad_s, "before": before, "after": after}))
 """
 
 STREAMER = r"""
@@ -126,14 +142,16 @@ def prefixes(method: str, daemon_cpu: int) -> tuple[list[str], list[str]]:
 DAEMON_SETS: list[str] = []
 
 
-def one_run(seconds: float, control: bool, method: str, daemon_cpu: int, tree: Path | None = None,
+def one_run(seconds: float, arm: str, method: str, daemon_cpu: int, tree: Path | None = None,
             stream_s: float | None = None) -> dict[str, Any]:
-    """One daemon run; with ``control`` the clients run against it for ``stream_s`` (default ``seconds - 1.5``)."""
+    """One daemon run of ``arm``: ``without`` the server; ``with`` it, the poller and the stream for
+    ``stream_s`` (default ``seconds - 1.5``); ``bad``: 1000 bad requests after ``seconds`` of quiet."""
     d_pre, c_pre = prefixes(method, daemon_cpu)
     client_s = stream_s if stream_s is not None else seconds - 1.5
-    args = [*d_pre, sys.executable, "-m", "auxhil", "run", "--quiet", "--duration", str(client_s + 30 if control
-                                                                                        else seconds),
-            "--set", f"bus.channel=ctl-bench-{os.getpid()}"]
+    control = arm != "without"
+    args = [*d_pre, sys.executable, "-m", "auxhil", "run", "--quiet",
+            "--duration", str(seconds + 60 if control else seconds),  # with the server: SIGTERM when done
+            "--set", f"bus.channel=ctl-bench-{os.getpid()}", "--scenario", str(STEADY)]
     if method == "rt":
         args += ["--set", "runtime.realtime_priority=50"]
     for item in DAEMON_SETS:
@@ -154,12 +172,17 @@ def one_run(seconds: float, control: bool, method: str, daemon_cpu: int, tree: P
         url = line.split()[1]
         base, token = url.split("/?token=")
         time.sleep(0.5)
-        poller = subprocess.Popen([*c_pre, sys.executable, "-c", POLLER, base, token, str(client_s)],
-                                  stdout=subprocess.PIPE, text=True)
-        streamer = subprocess.Popen([*c_pre, sys.executable, "-c", STREAMER, url, str(client_s)],
-                                    stdout=subprocess.PIPE, text=True)
-        result["poller"] = json.loads(poller.communicate(timeout=client_s + 120)[0])
-        result["stream"] = json.loads(streamer.communicate(timeout=client_s + 120)[0])
+        if arm == "bad":
+            bad = subprocess.Popen([*c_pre, sys.executable, "-c", BAD, base, token, str(seconds)],
+                                   stdout=subprocess.PIPE, text=True)
+            result["bad"] = json.loads(bad.communicate(timeout=seconds + 120)[0])
+        else:
+            poller = subprocess.Popen([*c_pre, sys.executable, "-c", POLLER, base, token, str(client_s),
+                                       str(OVERRIDE_W)], stdout=subprocess.PIPE, text=True)
+            streamer = subprocess.Popen([*c_pre, sys.executable, "-c", STREAMER, url, str(client_s)],
+                                        stdout=subprocess.PIPE, text=True)
+            result["poller"] = json.loads(poller.communicate(timeout=client_s + 120)[0])
+            result["stream"] = json.loads(streamer.communicate(timeout=client_s + 120)[0])
         daemon.send_signal(signal.SIGTERM)  # the clients are done: stop it (summary on stderr)
     err = daemon.communicate(timeout=seconds + 120)[1]
     m = SUMMARY.search(err)
@@ -181,10 +204,11 @@ def _arm_summary(runs: list[dict[str, Any]]) -> dict[str, Any]:
         lat = [x for r in runs for x in r["poller"]["latency_frames"]]
         out["write_to_effect_frames"] = {"median": statistics.median(lat), "max": max(lat), "writes": len(lat)}
         out["stream_max_gap_ms"] = max(r["stream"]["max_gap_ms"] for r in runs)
+    if runs and "bad" in runs[0]:
         out["bad_requests"] = [{
-            "refused": r["poller"]["bad"], "seconds": round(r["poller"]["bad_s"], 2),
-            "overruns": [r["poller"]["before"]["overruns"], r["poller"]["after"]["overruns"]],
-            "recent_p99_us": [r["poller"]["before"]["recent_p99_us"], r["poller"]["after"]["recent_p99_us"]],
+            "refused": r["bad"]["bad"], "seconds": round(r["bad"]["bad_s"], 2),
+            "overruns": [r["bad"]["before"]["overruns"], r["bad"]["after"]["overruns"]],
+            "recent_p99_us": [r["bad"]["before"]["recent_p99_us"], r["bad"]["after"]["recent_p99_us"]],
         } for r in runs]
     return out
 
@@ -206,14 +230,16 @@ def main() -> None:
     load0 = os.getloadavg()
     summary: dict[str, Any] = {"runs": a.runs, "seconds": a.seconds, "daemon_set": a.daemon_set, "methods": {}}
     for method in a.method or ["plain"]:
-        arms: dict[str, list[dict[str, Any]]] = {"without": [], "with": []}
+        arms: dict[str, list[dict[str, Any]]] = {"without": [], "with": [], "bad": []}
         if a.old is not None:
-            arms["with_old"] = []
+            arms.update(with_old=[], bad_old=[])
         for i in range(a.runs):
-            arms["without"].append(one_run(a.seconds, False, method, a.daemon_cpu))
-            arms["with"].append(one_run(a.seconds, True, method, a.daemon_cpu))
+            arms["without"].append(one_run(a.seconds, "without", method, a.daemon_cpu))
+            arms["with"].append(one_run(a.seconds, "with", method, a.daemon_cpu))
+            arms["bad"].append(one_run(a.seconds, "bad", method, a.daemon_cpu))
             if a.old is not None:
-                arms["with_old"].append(one_run(a.seconds, True, method, a.daemon_cpu, tree=a.old))
+                arms["with_old"].append(one_run(a.seconds, "with", method, a.daemon_cpu, tree=a.old))
+                arms["bad_old"].append(one_run(a.seconds, "bad", method, a.daemon_cpu, tree=a.old))
             if not a.json:
                 print(f"[{method}] run {i + 1}: p99 without {arms['without'][-1]['p99_us']} us, with "
                       f"{arms['with'][-1]['p99_us']} us" + (f", with (old) {arms['with_old'][-1]['p99_us']} us"
@@ -224,7 +250,7 @@ def main() -> None:
         if a.old is not None:
             res["ratio_p99_old"] = res["with_old"]["p99_median_us"] / res["without"]["p99_median_us"]
         if a.gap_s > 0:
-            long = one_run(a.gap_s + 1.5, True, method, a.daemon_cpu, stream_s=a.gap_s)
+            long = one_run(a.gap_s + 1.5, "with", method, a.daemon_cpu, stream_s=a.gap_s)
             res["long_stream"] = {**long["stream"], "p99_us": long["p99_us"], "overruns": long["overruns"]}
         summary["methods"][method] = res
         if not a.json:
@@ -252,10 +278,11 @@ def _print(method: str, res: dict[str, Any], a: argparse.Namespace) -> None:
           f"max {lat['max']} over {lat['writes']} writes")
     print(f"[{method}] stream: largest gap between messages {w['stream_max_gap_ms']:.1f} ms over {a.runs} x "
           f"{a.seconds - 1.5:.0f} s at 100 Hz")
-    for b in w["bad_requests"]:
-        print(f"[{method}] 1000 bad requests ({b['refused']} refused in {b['seconds']} s): overruns "
-              f"{b['overruns'][0]} -> {b['overruns'][1]}, recent p99 {b['recent_p99_us'][0]:.0f} -> "
-              f"{b['recent_p99_us'][1]:.0f} us")
+    for arm in ("bad", "bad_old"):
+        for b in res.get(arm, {}).get("bad_requests", []):
+            print(f"[{method}] {'old tree: ' if arm == 'bad_old' else ''}1000 bad requests ({b['refused']} refused "
+                  f"in {b['seconds']} s): overruns {b['overruns'][0]} -> {b['overruns'][1]}, recent p99 "
+                  f"{b['recent_p99_us'][0]:.0f} -> {b['recent_p99_us'][1]:.0f} us")
     if "long_stream" in res:
         s = res["long_stream"]
         print(f"[{method}] {s['seconds']:.0f} s stream at 100 Hz: {s['messages']} messages, largest gap "

@@ -11,7 +11,8 @@
    page within 1.1x of the median without.
 
 The daemon is ``auxhil run --control 127.0.0.1:0`` with its built-in ECU on a
-private virtual channel; Chromium is Debian's (``/usr/bin/chromium``).
+private virtual channel, holding one operating point (``steady_drive.yaml``);
+Chromium is Debian's (``/usr/bin/chromium``).
 
 On a 2-core machine the browser's own CPU competes with the daemon's.  ``--method``
 says how the daemon is shielded from it, the same in both phases:
@@ -44,6 +45,8 @@ import httpx
 from playwright.sync_api import sync_playwright
 
 ROOT = Path(__file__).resolve().parents[1]
+#: the built-in ECU holds one operating point, so that phases do not differ by the drive's part they cover
+STEADY = Path(__file__).resolve().parent / "steady_drive.yaml"
 ARGS = ["--disable-gpu", "--disable-background-networking", "--disable-component-update", "--disable-sync",
         "--no-first-run"]
 
@@ -68,7 +71,7 @@ def start_daemon(method: str, daemon_cpu: int, sets: list[str]) -> tuple[subproc
         extra += ["--set", item]
     proc = subprocess.Popen(
         [*prefix, sys.executable, "-m", "auxhil", "run", "--control", "127.0.0.1:0", "--quiet",
-         "--set", f"bus.channel=dash-bench-{os.getpid()}", *extra],
+         "--set", f"bus.channel=dash-bench-{os.getpid()}", "--scenario", str(STEADY), *extra],
         cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
     )
     assert proc.stderr is not None
