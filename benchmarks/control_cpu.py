@@ -118,11 +118,9 @@ def main() -> None:
     finally:
         server.stop()
         stop.set()
-    import uvicorn.config  # noqa: PLC0415  (only to say which HTTP parser uvicorn took)
-
-    http = "httptools" if uvicorn.config.HTTP_PROTOCOLS["auto"].endswith("HttpToolsProtocol") else "h11"
-    try:
+    try:  # uvicorn's "auto" takes httptools where it is installed, else h11
         import httptools  # noqa: F401, PLC0415
+        http = "httptools"
     except ImportError:
         http = "h11"
     result: dict[str, Any] = {
