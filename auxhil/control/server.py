@@ -40,6 +40,7 @@ import difflib
 import json
 import logging
 import math
+import os
 import socket
 import threading
 import time
@@ -68,6 +69,7 @@ from auxhil.control.errors import (
     unknown,
 )
 from auxhil.control.events import jsonable
+from auxhil.control.fastjson import frame_message, quoted, signals_answer
 from auxhil.control.hub import Answer, Hub
 from auxhil.control.security import Guard, is_loopback, new_token, read_token
 from auxhil.control.stimuli import build_stimulus
@@ -115,7 +117,8 @@ class _Api:
         snap = self.hub.snapshot
         if snap is None:
             return {"tick": None, "time_s": None, "inputs": {}, "outputs": {}}
-        return {"tick": snap.tick, "time_s": snap.time_s, "inputs": snap.inputs, "outputs": snap.outputs}
+        return Response(signals_answer(snap.tick, snap.time_s, snap.inputs, snap.outputs),
+                        media_type="application/json")
 
     async def meta(self, request: Request) -> Any:
         """What the dashboard needs to draw its fields: units, physical ranges (null = unbounded), descriptions."""
@@ -223,15 +226,16 @@ class _Api:
         period = 1.0 / rate
         deadline = loop.time()
         last = None
+        keys = [quoted(n) for n in names]  # escaped once per connection
+        nan = math.nan
         try:
             while True:
                 snap = self.hub.snapshot
                 if snap is not None and snap.tick != last:
                     last = snap.tick
                     out, inp = snap.outputs, snap.inputs
-                    values = {n: out[n] if n in out else inp.get(n, math.nan) for n in names}
-                    await ws.send_text(json.dumps(
-                        {"tick": snap.tick, "time_s": snap.time_s, "values": jsonable(values)}, allow_nan=False))
+                    values = [out[n] if n in out else inp.get(n, nan) for n in names]
+                    await ws.send_text(frame_message(snap.tick, snap.time_s, keys, values))
                 deadline += period
                 delay = deadline - loop.time()
                 if delay < -period:  # a stall: pick up the grid from now, no burst of stale frames
@@ -363,6 +367,7 @@ class ControlServer:
         allow_remote: bool = False,
         allow_hosts: Iterable[str] = (),
         answer_timeout_s: float = 2.0,
+        cpus: Iterable[int] = (),
     ) -> None:
         if not allow_remote and not is_loopback(host):
             raise ControlError(
@@ -375,6 +380,8 @@ class ControlServer:
         self.token = token if token is not None else read_token(token_file) if token_file else new_token()
         self.allow_hosts = tuple(allow_hosts)
         self.answer_timeout_s = answer_timeout_s
+        #: the CPUs the server's thread (and the threads it starts) may run on; () = the process's
+        self.cpus = tuple(cpus)
         self.port = 0
         self._server: uvicorn.Server | None = None
         self._thread: threading.Thread | None = None
@@ -410,7 +417,7 @@ class ControlServer:
         )
         server = uvicorn.Server(config)
         self._server = server
-        self._thread = threading.Thread(target=server.run, kwargs={"sockets": [sock]}, name="auxhil-control",
+        self._thread = threading.Thread(target=self._serve, args=(server, sock), name="auxhil-control",
                                         daemon=True)
         self._thread.start()
         end = time.monotonic() + timeout_s
@@ -420,6 +427,14 @@ class ControlServer:
                 raise ControlError(f"control: expected the server to start within {timeout_s} s, but it did not")
             time.sleep(0.005)
         LOG.info("control server on %s", self.url)
+
+    def _serve(self, server: uvicorn.Server, sock: socket.socket) -> None:
+        if self.cpus:  # this thread only (Linux): the frame thread keeps its own CPUs
+            try:
+                os.sched_setaffinity(0, self.cpus)
+            except (OSError, AttributeError) as err:
+                LOG.warning("control: could not pin the server to CPUs %s: %s", list(self.cpus), err)
+        server.run(sockets=[sock])
 
     def stop(self) -> None:
         if self._server is not None:
