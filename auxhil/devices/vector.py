@@ -1,42 +1,63 @@
 """Vectorised plants for sweeps: which devices have an ``N``-plant kernel, and the builder.
 
-Covered: the belt (both modes) and the hil pump
-(:class:`~auxhil.devices.pump.vector.VectorPumpHil`).  The compressor's hil
-kernel walks each cylinder's cycle through data-dependent branches (suction,
-compression, discharge, re-expansion stretches per frame) and the
-alternator's hil model looks its bridge map up by cell with a regulator state
-machine: neither is an array expression yet, so a plant with them is stepped
-one by one (:class:`auxhil.plant.plant.Plant`).
+Vectorised (one numpy step for all ``N`` plants): the belt in speed mode, the
+hil compressor (:class:`~auxhil.devices.compressor.vector.VectorCompressorHil`)
+and the hil pump (:class:`~auxhil.devices.pump.vector.VectorPumpHil`).  The
+alternator's hil model (bridge-map cell lookup, regulator state machine) has
+no array kernel: in a plant that includes it, it runs as ``N`` scalar models
+stepped one by one inside the same :meth:`VectorPlant.step`
+(:class:`~auxhil.plant.vector.LoopedDevice`), so its cost per plant is that of
+a single plant.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 from auxhil.config import Config
+from auxhil.devices import registry
+from auxhil.devices.compressor.params import CompressorParams
+from auxhil.devices.compressor.vector import VectorCompressorHil
 from auxhil.devices.pump.params import PumpParams
 from auxhil.devices.pump.vector import VectorPumpHil
 from auxhil.errors import ModelError
-from auxhil.plant.vector import VectorDevice, VectorPlant
+from auxhil.plant.vector import LoopedDevice, VectorDevice, VectorPlant
 
 #: device name -> builds its vectorised hil kernel for ``N`` configurations
-VECTOR_DEVICES = {
+VECTOR_DEVICES: dict[str, Callable[[Sequence[Config]], VectorDevice]] = {
+    "compressor": lambda configs: VectorCompressorHil([c.section("compressor", CompressorParams) for c in configs]),
     "pump": lambda configs: VectorPumpHil(
         [c.section("pump", PumpParams) for c in configs], [c.inputs.pump_valve_duty for c in configs]
     ),
 }
 
+#: every device a vector plant can hold, in belt order
+ALL_DEVICES: tuple[str, ...] = tuple(spec.name for spec in registry())
+
 
 def build_vector_plant(configs: Sequence[Config], devices: Sequence[str] = ("pump",),
                        step_s: float | None = None) -> VectorPlant:
-    """``len(configs)`` hil plants of the named devices (belt order), one per configuration, as arrays."""
-    missing = [d for d in devices if d not in VECTOR_DEVICES]
-    if missing:
-        raise ModelError(
-            f"expected devices with a vectorised kernel ({', '.join(VECTOR_DEVICES)}), but got {', '.join(missing)}"
-        )
+    """``len(configs)`` hil plants of the named devices, one per configuration, as arrays.
+
+    The devices are put in belt order (the scalar plant's); the ones of :data:`VECTOR_DEVICES` are
+    stepped as arrays, the others as ``N`` scalar models one by one (:class:`LoopedDevice`).
+    """
+    unknown = [d for d in devices if d not in ALL_DEVICES]
+    if unknown:
+        raise ModelError(f"expected device names ({', '.join(ALL_DEVICES)}), but got {', '.join(unknown)}")
     if not configs:
         raise ModelError("expected at least one configuration, but got none")
-    kernels: list[VectorDevice] = [VECTOR_DEVICES[d](configs) for d in devices]
     h = configs[0].runtime.frame_s if step_s is None else step_s
+    specs = {spec.name: spec for spec in registry()}
+    kernels: list[VectorDevice] = []
+    for name in (d for d in ALL_DEVICES if d in devices):
+        if name in VECTOR_DEVICES:
+            kernels.append(VECTOR_DEVICES[name](configs))
+        else:
+            kernels.append(LoopedDevice([specs[name].build(c, "hil") for c in configs], h))
     return VectorPlant(configs, kernels, h)
+
+
+def looped_devices(plant: VectorPlant) -> list[str]:
+    """The devices of ``plant`` stepped one plant after the other (no array kernel)."""
+    return [d.name for d in plant.devices if isinstance(d, LoopedDevice)]

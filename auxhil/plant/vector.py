@@ -25,12 +25,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from typing import Any, ClassVar, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
 from auxhil.config import Config
 from auxhil.errors import ModelError
+from auxhil.plant.base import SHAFT_ACCEL, SHAFT_SPEED, DeviceModel, MultiRate, is_finite_state
 from auxhil.plant.belt import Belt
 from auxhil.signals import INPUTS, OUTPUTS, RAD_S_TO_RPM, RPM_TO_RAD_S
 
@@ -40,18 +41,45 @@ Array = np.ndarray
 class VectorDevice(Protocol):
     """What a vectorised device kernel offers (see :class:`auxhil.devices.pump.vector.VectorPumpHil`)."""
 
-    name: ClassVar[str]
-    belt_key: ClassVar[str]
-    outputs: ClassVar[Mapping[str, str]]
-    torque_output: ClassVar[str]
-    inertia_kg_m2: Array
+    @property
+    def name(self) -> str: ...
+
+    @property
+    def belt_key(self) -> str: ...
+
+    @property
+    def outputs(self) -> Mapping[str, str]: ...
+
+    @property
+    def torque_output(self) -> str: ...
+
+    @property
+    def inertia_kg_m2(self) -> Array: ...
 
     def initial_state(self) -> Any: ...
 
     def idle_outputs(self) -> dict[str, Array]: ...
 
     def step(self, h: float, x: Any, u: Mapping[str, Array], shaft_speed_rad_s: Array) -> tuple[Any, dict[str, Array]]:
+        """One step of every plant; ``u`` also holds ``SHAFT_ACCEL`` (the shaft acceleration, rad/s^2)."""
         ...
+
+
+def finite_plants(device: VectorDevice, x: Any) -> Array:
+    """Per plant: the device's state is finite.  An array state is checked as it is; any other state
+    through the device's own ``finite(x)``."""
+    if isinstance(x, np.ndarray):
+        return np.isfinite(x)
+    check = getattr(device, "finite")  # noqa: B009 - an optional member, not in the protocol
+    return np.asarray(check(x), dtype=bool)
+
+
+def reset_plants(device: VectorDevice, bad: Array, x: Any) -> Any:
+    """The state with the plants flagged ``bad`` back at the initial state (a device with a structured
+    state does it with its ``reset_where(bad, x)``)."""
+    if isinstance(x, np.ndarray):
+        return np.where(bad, device.initial_state(), x)
+    return getattr(device, "reset_where")(bad, x)  # noqa: B009 - an optional member, as finite
 
 
 class VectorPlant:
@@ -76,6 +104,8 @@ class VectorPlant:
         self._ratios = [np.array([b.ratios[i] for b in belts]) for i in range(len(devices))]
         self._j_ratio = [np.array([b.inertias[i] * b.ratios[i] for b in belts]) for i in range(len(devices))]
         self._filter_s = np.array([c.belt.speed_filter_s for c in configs])
+        #: 0 where belt.inertia_enabled is false: the devices see no shaft acceleration
+        self._accel_gain = np.array([1.0 if c.belt.inertia_enabled else 0.0 for c in configs])
         defaults = [c.inputs.as_dict() for c in configs]
         self.defaults = {name: np.array([d[name] for d in defaults]) for name in defaults[0]}
         self._limits = {name: (sig.minimum, sig.maximum) for name, sig in INPUTS.items()}
@@ -85,7 +115,10 @@ class VectorPlant:
         #: device name -> plant resets after a non-finite state or output
         self.device_faults: dict[str, int] = {d.name: 0 for d in devices}
         names = ["time_s", "engine_speed_rpm", "crank_load_torque_nm"] + [n for d in devices for n in d.outputs]
-        self.output_names: tuple[str, ...] = tuple(n for n in OUTPUTS if n in names)
+        #: output names in the order of ``signals.OUTPUTS``, device extras after them (as the scalar plant's)
+        self.output_names: tuple[str, ...] = tuple(
+            [n for n in OUTPUTS if n in names] + [n for n in names if n not in OUTPUTS]
+        )
         self._alpha_h = math.nan
         self._alpha = np.zeros(self.n)
         self.reset()
@@ -157,6 +190,7 @@ class VectorPlant:
         crank_load: Array | float = 0.0
         for i, device in enumerate(self.devices):
             ratio = self._ratios[i]
+            u[SHAFT_ACCEL] = ratio * a_crank * self._accel_gain
             with np.errstate(invalid="ignore", over="ignore"):  # a non-finite plant is caught by the guard
                 x, y = device.step(h, self.states[i], u, ratio * w_crank)
             self.states[i], self.held[i] = self._guard(device, x, y, i)
@@ -175,11 +209,83 @@ class VectorPlant:
     def _guard(self, device: VectorDevice, x: Any, y: dict[str, Array], i: int) -> tuple[Any, dict[str, Array]]:
         """Plants whose outputs or state are not finite: the device reset, its idle outputs published."""
         total = sum(y.values())
-        ok = np.isfinite(total) & np.isfinite(x)
+        ok = np.isfinite(total) & finite_plants(device, x)
         if ok.all():
             return x, y
         bad = ~ok
         self.device_faults[device.name] += int(bad.sum())
-        x = np.where(bad, device.initial_state(), x)
+        x = reset_plants(device, bad, x)
         idle = device.idle_outputs()
         return x, {name: np.where(bad, idle[name], v) for name, v in y.items()}
+
+
+class LoopedState(NamedTuple):
+    """The state of :class:`LoopedDevice`: its tick count, each plant's scalar state and held outputs."""
+
+    tick: int
+    states: tuple[Any, ...]
+    held: tuple[Mapping[str, float], ...]
+
+
+class LoopedDevice:
+    """``N`` scalar device models behind the :class:`VectorDevice` seam, stepped one by one.
+
+    For a device without a vectorised kernel: a :class:`VectorPlant` steps its
+    array devices as arrays and this one plant after plant, each model with
+    the scalar :class:`~auxhil.plant.plant.Plant`'s inputs, schedule
+    (:class:`~auxhil.plant.base.MultiRate`, outputs held between runs) and
+    time ``tick * h``, so the results are those of ``N`` single plants.  It
+    costs what ``N`` such device steps cost in Python.
+    """
+
+    def __init__(self, models: Sequence[DeviceModel], h: float) -> None:
+        if not models:
+            raise ModelError("expected at least one device model, but got none")
+        first = models[0]
+        self.models = list(models)
+        self.n = len(models)
+        self.name = first.name
+        self.belt_key = first.belt_key
+        self.outputs = first.outputs
+        self.torque_output = first.torque_output
+        self.inertia_kg_m2 = np.array([m.inertia_kg_m2 for m in models], dtype=float)
+        self._inputs = tuple(first.inputs)
+        self._schedules = [MultiRate.for_model(m, h) for m in models]
+
+    def initial_state(self) -> LoopedState:
+        return LoopedState(0, tuple(m.initial_state() for m in self.models),
+                           tuple(dict(m.idle_outputs()) for m in self.models))
+
+    def idle_outputs(self) -> dict[str, Array]:
+        idle = [m.idle_outputs() for m in self.models]
+        return {name: np.array([y[name] for y in idle], dtype=float) for name in self.outputs}
+
+    def finite(self, x: LoopedState) -> Array:
+        return np.array([is_finite_state(s) for s in x.states])
+
+    def reset_where(self, bad: Array, x: LoopedState) -> LoopedState:
+        states = tuple(m.initial_state() if b else s for m, b, s in zip(self.models, bad, x.states))
+        held = tuple(dict(m.idle_outputs()) if b else y for m, b, y in zip(self.models, bad, x.held))
+        return LoopedState(x.tick, states, held)
+
+    def step(self, h: float, x: LoopedState, u: Mapping[str, Array], shaft_speed_rad_s: Array
+             ) -> tuple[LoopedState, dict[str, Array]]:
+        tick = x.tick
+        columns = {name: u[name].tolist() for name in self._inputs}
+        speeds = shaft_speed_rad_s.tolist()
+        accels = u[SHAFT_ACCEL].tolist()
+        states = list(x.states)
+        held = list(x.held)
+        for k, (model, sched) in enumerate(zip(self.models, self._schedules)):
+            if tick % sched.divider:
+                continue
+            uk = {name: values[k] for name, values in columns.items()}
+            uk[SHAFT_SPEED] = speeds[k]
+            uk[SHAFT_ACCEL] = accels[k]
+            xk = states[k]
+            hs = sched.step_of(h)
+            for ts in sched.substep_times(tick, h):
+                xk, yk = model.step(ts, hs, xk, uk)
+            states[k], held[k] = xk, yk
+        y = {name: np.array([yk[name] for yk in held], dtype=float) for name in self.outputs}
+        return LoopedState(tick + 1, tuple(states), tuple(held)), y

@@ -1,4 +1,4 @@
-"""N plants as arrays equal N plants stepped one by one (pump and belt, both belt modes).
+"""N plants as arrays equal N plants stepped one by one (pump and belt; the whole plant, the alternator looped).
 
 Tolerance rtol 1e-12: the kernels do the scalar arithmetic operation for operation, but numpy's ``exp``
 (valve and belt-filter gains) may differ from ``math.exp`` in the last bit, and that bit propagates.
@@ -14,9 +14,9 @@ from numpy.testing import assert_allclose
 
 from auxhil.config import load_config
 from auxhil.devices.pump import PumpHil, PumpParams
-from auxhil.devices.vector import build_vector_plant
+from auxhil.devices.vector import ALL_DEVICES, build_vector_plant, looped_devices
 from auxhil.errors import ModelError
-from auxhil.plant.plant import Plant
+from auxhil.plant.plant import Plant, build_plant
 
 N = 24
 
@@ -92,6 +92,36 @@ def test_a_non_finite_pump_state_resets_that_plant_only() -> None:
     assert np.all(out["pump_torque_nm"][np.arange(N) != 5] > 0.0)
 
 
-def test_devices_without_a_vector_kernel_are_refused() -> None:
-    with pytest.raises(ModelError, match="expected devices with a vectorised kernel"):
-        build_vector_plant(_configs()[:2], devices=("pump", "compressor"))
+def test_unknown_devices_are_refused() -> None:
+    with pytest.raises(ModelError, match=r"expected device names \(compressor, alternator, pump\), but got fan"):
+        build_vector_plant(_configs()[:2], devices=("pump", "fan"))
+
+
+def test_the_whole_plant_equals_single_plants_the_alternator_looped() -> None:
+    """Compressor and pump as arrays, the alternator as N scalar models inside the same step: every output
+    of every plant equals ``build_plant``'s (rtol 1e-12 as above; the alternator's own outputs bit for bit)."""
+    rng = np.random.default_rng(11)
+    configs = [load_config(None, {
+        "belt.alternator_speed_ratio": float(rng.uniform(2.5, 3.2)),
+        "belt.compressor_speed_ratio": float(rng.uniform(1.3, 1.7)),
+        "alternator.inertia_kg_m2": float(rng.uniform(0.002, 0.003)),
+        "compressor.bore_m": float(rng.uniform(0.026, 0.031)),
+    }) for _ in range(4)]
+    vec = build_vector_plant(configs, devices=ALL_DEVICES)
+    assert looped_devices(vec) == ["alternator"]
+    singles = [build_plant(c) for c in configs]
+    assert vec.output_names == singles[0].output_names
+    k = np.arange(4)
+    for tick in range(600):
+        t = tick * vec.h
+        u = {"engine_speed_rpm": 900.0 + 2000.0 * np.sin(0.8 * t + k) ** 2, "ac_clutch": np.ones(4),
+             "ac_duty": np.full(4, 0.6), "electrical_load_w": 600.0 + 400.0 * np.sin(2.0 * t + k),
+             "pump_valve_duty": np.full(4, 0.5), "steering_torque_nm": 4.0 * np.sin(t - k)}
+        out = vec.step(u)
+        for i, plant in enumerate(singles):
+            ref = plant.step({name: float(v[i]) for name, v in u.items()})
+            for name in vec.output_names:
+                if name.startswith(("alt_", "battery_")):
+                    assert out[name][i] == ref[name], name
+                else:
+                    assert_allclose(out[name][i], ref[name], rtol=1e-12, atol=1e-9, err_msg=f"{name} {i} {tick}")
