@@ -46,7 +46,7 @@ from auxhil.config import Config, config_from_data
 from auxhil.errors import LogError, MissingExtraError
 from auxhil.logread import LogSource, log_suffix
 from auxhil.plant.base import Fidelity
-from auxhil.plant.plant import build_plant
+from auxhil.plant.plant import Plant, build_plant
 
 LOG = logging.getLogger(__name__)
 
@@ -207,8 +207,15 @@ def replay_log(
     keep: bool = False,
     include_inputs: bool = True,
     on_frame: Callable[[can.Message, float], None] | None = None,
+    plant: Plant | None = None,
+    codec: Codec | None = None,
 ) -> ReplayResult:
     """Replay one log offline; see the module doc.
+
+    ``plant``: a plant built from ``config`` at ``fidelity`` and kept between replays (a batch
+    worker's): it is reset to ``t = 0`` first.  ``codec``: one built from ``config`` for that
+    plant's outputs and never fed (its decoder holds the log's last values).  Without them both are
+    built here.
 
     ``channel_roles`` maps a log channel (as text, e.g. ``"0"``) to a bus role;
     frames of other channels go to the role whose mapping subscribes their id.
@@ -218,8 +225,7 @@ def replay_log(
     if every < 1:
         raise LogError(f"--every: expected an integer >= 1, but got {every!r}")
     source = LogSource(path, skip_bad=skip_bad)
-    plant = build_plant(config, fidelity)
-    codec = Codec.from_config(config, plant.output_names)
+    plant, codec = _plant_and_codec(config, fidelity, plant, codec)
     h = plant.h
     columns = plant.output_names
     result = ReplayResult(path=Path(path), columns=columns)
@@ -285,6 +291,16 @@ def replay_log(
         source.path, result.frames, result.steps, result.duration_s, result.skipped, codec.log_summary(),
     )
     return result
+
+
+def _plant_and_codec(config: Config, fidelity: Fidelity, plant: Plant | None, codec: Codec | None
+                     ) -> tuple[Plant, Codec]:
+    """The replay's plant (a kept one reset to ``t = 0``) and codec, built from ``config`` where not given."""
+    if plant is None:
+        plant = build_plant(config, fidelity)
+    else:
+        plant.reset()
+    return plant, codec if codec is not None else Codec.from_config(config, plant.output_names)
 
 
 def _role_lookup(codec: Codec, channel_roles: Mapping[str, str]) -> Callable[[can.Message], str]:

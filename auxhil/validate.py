@@ -40,7 +40,7 @@ from auxhil.bus.resolve import MeasuredSignal
 from auxhil.config import Config
 from auxhil.errors import ConfigError, LogError, MissingExtraError
 from auxhil.plant.base import Fidelity
-from auxhil.plant.plant import build_plant
+from auxhil.plant.plant import Plant, build_plant
 from auxhil.replay import ReplayResult, replay_log
 from auxhil.signals import OUTPUTS
 
@@ -183,10 +183,15 @@ def validate_log(
     signals: Sequence[str] | None = None,
     fidelity: Fidelity = "hil",
     channel_roles: Mapping[str, str] | None = None,
+    plant: Plant | None = None,
 ) -> Validation:
-    """Replay ``path`` and score every measured signal; see the module doc."""
-    plant_names = build_plant(config).output_names
-    codec = Codec.from_config(config, plant_names)
+    """Replay ``path`` and score every measured signal; see the module doc.
+
+    ``plant``: a plant of ``config`` at ``fidelity`` kept between runs (reset by the replay).
+    """
+    if plant is None:
+        plant = build_plant(config, fidelity)
+    codec = Codec.from_config(config, plant.output_names)
     measured = [m for m in codec.measured if signals is None or m.output in signals]
     if signals is not None:
         unknown = [s for s in signals if s not in {m.output for m in codec.measured}]
@@ -198,7 +203,8 @@ def validate_log(
         raise ConfigError(["mapping.measured: expected at least one measured signal to validate, but got none"])
     tap = _MeasuredTap(measured)
     result = replay_log(
-        path, config, fidelity=fidelity, skip_bad=skip_bad, keep=True, on_frame=tap, channel_roles=channel_roles
+        path, config, fidelity=fidelity, skip_bad=skip_bad, keep=True, on_frame=tap, channel_roles=channel_roles,
+        plant=plant, codec=codec,
     )
     t_sim = result.column("time_s")
     series = {

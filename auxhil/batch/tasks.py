@@ -15,10 +15,14 @@ A log or scenario that is refused (:class:`~auxhil.errors.AuxhilError`) gives
 one row with ``status`` ``error`` and the message, so the batch goes on.
 
 Workers keep state between tasks (:data:`CACHE`): checked parameter sets by
-the hash of their data and overrides, and scenarios by path, so a task pays
-for its own replay only.  The alternator's bridge map is cached per process by
-:mod:`auxhil.devices.alternator.hilmap` itself; a worker builds it once
-(:meth:`WorkerCache.warm`), not once per task.
+the hash of their data and overrides, built plants by that hash and fidelity
+(reset to ``t = 0`` by each replay; a plant a task changed, by a fault that
+replaced a device or slipped the belt, is not used again), and scenarios by
+path, so a task pays for its own replay only.  The alternator's bridge map is
+cached per process by :mod:`auxhil.devices.alternator.hilmap` itself; a worker
+builds it once (:meth:`WorkerCache.warm`), not once per task.  The codec is
+built per task (about 30 ms): its decoder and send schedules hold the last
+log's state.
 """
 
 from __future__ import annotations
@@ -40,7 +44,7 @@ import numpy as np
 from auxhil.config import Config, config_from_data
 from auxhil.errors import AuxhilError
 from auxhil.plant.base import Fidelity
-from auxhil.plant.plant import build_plant
+from auxhil.plant.plant import Plant, build_plant
 from auxhil.replay import replay_log
 from auxhil.scenario import Scenario, load_scenario
 from auxhil.signals import OUTPUTS
@@ -141,14 +145,20 @@ class TaskOutcome:
 class WorkerCache:
     """Per-process state kept between tasks: checked configs by :attr:`ConfigSpec.key`, scenarios by path."""
 
-    def __init__(self, size: int = 64) -> None:
+    def __init__(self, size: int = 64, plants: int = 8) -> None:
         self.size = size
-        #: False: rebuild every task's parameter set (for measuring what the cache saves)
+        #: how many built plants are kept
+        self.plant_size = plants
+        #: False: rebuild every task's parameter set and plant (for measuring what the cache saves)
         self.enabled = True
         self._configs: OrderedDict[str, Config] = OrderedDict()
+        #: (config key, fidelity) -> the plant and the devices it was built with
+        self._plants: OrderedDict[tuple[str, str], tuple[Plant, tuple[Any, ...]]] = OrderedDict()
         self._scenarios: dict[str, Scenario] = {}
         self.hits = 0
         self.misses = 0
+        self.plant_hits = 0
+        self.plant_misses = 0
 
     def config(self, spec: ConfigSpec) -> tuple[Config, bool]:
         """The checked parameter set of ``spec`` and whether it was cached."""
@@ -168,6 +178,25 @@ class WorkerCache:
         self.misses += 1
         return built, False
 
+    def plant(self, spec: ConfigSpec, config: Config, fidelity: Fidelity) -> Plant:
+        """A plant of ``config`` (the checked ``spec``) at ``fidelity``: the one kept from an earlier task when it
+        is as built (same devices, no belt fault), else a new one, kept for the next task."""
+        if not self.enabled:
+            self.plant_misses += 1
+            return build_plant(config, fidelity)
+        key = (spec.key, fidelity)
+        hit = self._plants.get(key)
+        if hit is not None and _as_built(*hit):
+            self._plants.move_to_end(key)
+            self.plant_hits += 1
+            return hit[0]
+        plant = build_plant(config, fidelity)
+        self._plants[key] = (plant, tuple(plant.devices))
+        if len(self._plants) > self.plant_size:
+            self._plants.popitem(last=False)
+        self.plant_misses += 1
+        return plant
+
     def scenario(self, path: str) -> Scenario:
         """A scenario file, loaded and checked once per worker."""
         hit = self._scenarios.get(path) if self.enabled else None
@@ -180,11 +209,18 @@ class WorkerCache:
     def warm(self, spec: ConfigSpec, fidelity: Fidelity = "hil") -> None:
         """Check ``spec`` and build its plant once, so the process-wide maps exist before the first task."""
         config, _ = self.config(spec)
-        build_plant(config, fidelity)
+        self.plant(spec, config, fidelity)
 
     def clear(self) -> None:
         self._configs.clear()
+        self._plants.clear()
         self._scenarios.clear()
+
+
+def _as_built(plant: Plant, devices: tuple[Any, ...]) -> bool:
+    """The plant has the devices it was built with and no belt fault (what a replay's reset does not undo)."""
+    same = len(plant.devices) == len(devices) and all(a is b for a, b in zip(plant.devices, devices))
+    return same and not any(plant.slip) and plant.free_shafts is None
 
 
 #: the worker process's cache (a worker runs one task at a time: ``threads_per_worker=1``)
@@ -203,7 +239,8 @@ def run_task(task: Task, cache: WorkerCache | None = None) -> TaskOutcome:
             if task.config is None:
                 raise ValueError(f"expected a parameter set for a {task.kind} task, but got none")
             config, cached = cache.config(task.config)
-            rows = _validate(task, config) if task.kind == "validate" else _replay(task, config)
+            plant = cache.plant(task.config, config, task.options.fidelity or "hil")
+            rows = _validate(task, config, plant) if task.kind == "validate" else _replay(task, config, plant)
     except AuxhilError as err:
         rows = error_rows(task, str(err))
     return TaskOutcome(task.index, rows, time.perf_counter() - start, cached, os.getpid())
@@ -225,10 +262,10 @@ def error_rows(task: Task, message: str) -> list[dict[str, Any]]:
              "error": " ".join(message.split())}]
 
 
-def _validate(task: Task, config: Config) -> list[dict[str, Any]]:
+def _validate(task: Task, config: Config, plant: Plant) -> list[dict[str, Any]]:
     o = task.options
     v = validate_log(task.path, config, shift_s=o.shift, max_shift_s=o.max_shift_s, rel_floor=o.rel_floor,
-                     skip_bad=o.skip_bad, signals=o.signals, fidelity=o.fidelity or "hil")
+                     skip_bad=o.skip_bad, signals=o.signals, fidelity=o.fidelity or "hil", plant=plant)
     head = base_row(task)
     rows = [{**head, "signal": s.name, "unit": s.unit, "samples": s.samples, "mae": s.mae, "mre": s.mre,
              "max_error": s.max_error, "status": "ok", "error": None} for s in v.scores]
@@ -237,9 +274,9 @@ def _validate(task: Task, config: Config) -> list[dict[str, Any]]:
     return rows
 
 
-def _replay(task: Task, config: Config) -> list[dict[str, Any]]:
+def _replay(task: Task, config: Config, plant: Plant) -> list[dict[str, Any]]:
     o = task.options
-    result = replay_log(task.path, config, fidelity=o.fidelity or "hil", skip_bad=o.skip_bad, keep=True)
+    result = replay_log(task.path, config, fidelity=o.fidelity or "hil", skip_bad=o.skip_bad, keep=True, plant=plant)
     if result.data is None:
         raise ValueError("expected the replay's kept rows, but got none")
     return stats_rows(task, result.columns, result.data)

@@ -46,3 +46,31 @@ def test_cache_keys_follow_the_parameters() -> None:
     assert a.key == ConfigSpec.of(config).with_point({"pump.vanes": 12}).key
     assert a.key != ConfigSpec.of(config).with_point({"pump.vanes": 11}).key
     assert a.build().raw["pump"]["vanes"] == 12
+
+
+def test_a_kept_plant_gives_the_rows_of_a_fresh_one(tmp_path: Path) -> None:
+    """A worker keeps one plant per parameter set; each replay resets it, so a task run after another
+    gives exactly the rows it gives on a fresh worker (validate and replay alike)."""
+    logs = [write_measured_log(tmp_path / f"m{k}.blf", k, duration_s=0.6) for k in (1, 3)]
+    spec = ConfigSpec.of(load_config())
+    opts = TaskOptions(signals=("alt_current_a", "battery_voltage_v"))
+    for kind in ("validate", "replay"):
+        kept = WorkerCache()
+        first = run_task(Task(0, kind, str(logs[0]), spec, opts), kept)
+        run_task(Task(1, kind, str(logs[1]), spec, opts), kept)
+        again = run_task(Task(2, kind, str(logs[0]), spec, opts), kept)
+        fresh = run_task(Task(2, kind, str(logs[0]), spec, opts), WorkerCache())
+        assert (kept.plant_hits, kept.plant_misses) == (2, 1)
+        assert again.rows == fresh.rows == first.rows, kind
+
+
+def test_a_plant_a_task_changed_is_built_again() -> None:
+    config = load_config()
+    spec = ConfigSpec.of(config)
+    cache = WorkerCache()
+    plant = cache.plant(spec, config, "hil")
+    assert cache.plant(spec, config, "hil") is plant
+    plant.set_belt_fault((0.0, 0.2, 0.0), broken=False)  # a fault a replay's reset does not undo
+    other = cache.plant(spec, config, "hil")
+    assert other is not plant and not any(other.slip)
+    assert cache.plant(spec, config, "mil") is not other  # fidelity is part of the key

@@ -155,7 +155,11 @@ class VectorCompressorHil:
     def __init__(self, params: Sequence[CompressorParams]) -> None:
         if len(params) == 0:
             raise ModelError("expected at least one compressor, but got none")
-        models = [Compressor(p, "hil") for p in params]
+        built: dict[str, Compressor] = {}  # equal parameter sets share one scalar model (its tables take ~10 ms)
+        for p in params:
+            if repr(p) not in built:
+                built[repr(p)] = Compressor(p, "hil")
+        models = [built[repr(p)] for p in params]
         self.models = models
         self.n = len(models)
         self.inertia_kg_m2 = _arr([m.inertia_kg_m2 for m in models])
