@@ -13,7 +13,10 @@ Reports, as medians over ``--repeat`` runs:
   (submit to result) of a task, and one task run in a fresh process as
   ``replay --jobs`` workers pay it (imports, map, config).
 
-Usage: ``.venv/bin/python benchmarks/batch_bench.py [--logs 8] [--seconds 60] [--repeat 3] [--json]``
+The batch rows also give the tasks' CPU seconds (summed over the workers) and how many tasks ran on a plant
+the worker kept: on a loaded machine the CPU seconds stay put while the wall times grow.
+
+Usage: ``.venv/bin/python benchmarks/batch_bench.py [--logs 8] [--seconds 60] [--repeat 3] [--logs-dir DIR] [--json]``
 """
 
 from __future__ import annotations
@@ -72,14 +75,19 @@ def _tasks(logs: list[Path]) -> list[Task]:
     return [Task(i, "replay", str(p), spec, TaskOptions()) for i, p in enumerate(logs)]
 
 
+#: per batch run: (the tasks' CPU seconds summed, tasks that ran on a plant the worker kept)
+BATCH_DETAILS: list[tuple[int, float, int]] = []
+
+
 def batch_time(logs: list[Path], workers: int, out: Path) -> float:
-    """The batch alone on a fresh LocalCluster of ``workers``, caches warm."""
+    """The batch alone on a fresh LocalCluster of ``workers``, caches warm (submission to the last row)."""
     tasks = _tasks(logs)
     with cluster.open_client(None, workers) as client:
         cluster.register_plugin(client, [tasks[0].config] if tasks[0].config else [])
         writer = ResultWriter(out, columns_for("replay"))
         report = cluster.run_batch(client, tasks, writer)
         writer.finish()
+    BATCH_DETAILS.append((workers, round(report.task_cpu_s, 2), report.plants_cached))
     return report.wall_s
 
 
@@ -130,12 +138,17 @@ def main() -> None:
     parser.add_argument("--logs", type=int, default=8)
     parser.add_argument("--seconds", type=float, default=60.0)
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--logs-dir", type=Path, default=None,
+                        help="use the .blf logs of this folder (written there by an earlier run when it is empty)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     figures: dict[str, Any] = {"cores": os.cpu_count(), "logs": args.logs, "seconds": args.seconds}
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
-        logs = [write_log(root / f"log{k}.blf", args.seconds, k) for k in range(args.logs)]
+        folder = args.logs_dir or root
+        folder.mkdir(parents=True, exist_ok=True)
+        logs = [p if p.exists() else write_log(p, args.seconds, k)
+                for k, p in enumerate(folder / f"log{k}.blf" for k in range(args.logs))]
         tiny = write_log(root / "tiny.blf", 0.1, 0)
         for kind, fn in (("batch", batch_time), ("command", command_time)):
             times: dict[int, list[float]] = {1: [], 2: []}
@@ -148,6 +161,8 @@ def main() -> None:
             best = {n: min(v) for n, v in times.items()}
             figures[kind] = {"1_worker_s": med[1], "2_workers_s": med[2], "speedup": med[1] / med[2],
                              "speedup_of_best": best[1] / best[2], "runs": times, "load": load}
+        figures["batch"]["task_cpu_s_and_kept_plants"] = {
+            str(n): [(cpu, kept) for w, cpu, kept in BATCH_DETAILS if w == n] for n in (1, 2)}
         figures["per_task"] = overhead(tiny)
     if args.json:
         print(json.dumps(figures, indent=2))
@@ -157,6 +172,7 @@ def main() -> None:
         print(f"{kind:8s}: 1 worker {f['1_worker_s']:.2f} s, 2 workers {f['2_workers_s']:.2f} s, "
               f"speed-up {f['speedup']:.2f} x (goal >= {goal}), of the best runs {f['speedup_of_best']:.2f} x; "
               f"runs {f['runs']}, load before each {f['load']}")
+    print(f"batch runs' task CPU seconds and tasks on a kept plant: {figures['batch']['task_cpu_s_and_kept_plants']}")
     t = figures["per_task"]
     print(f"per task (0.1 s log, one warm worker): {1e3 * t['task_cached_s']:.1f} ms with the config cache, "
           f"{1e3 * t['task_uncached_s']:.1f} ms without; round trip {1e3 * t['round_trip_cached_s']:.1f} / "

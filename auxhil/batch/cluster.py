@@ -117,6 +117,10 @@ class BatchReport:
     task_s: float = 0.0
     #: tasks whose parameter set came from the worker's cache
     cached: int = 0
+    #: tasks that ran on a plant the worker kept
+    plants_cached: int = 0
+    #: the tasks' CPU time on the workers, summed, s
+    task_cpu_s: float = 0.0
     #: worker processes that ran tasks
     pids: set[int] | None = None
 
@@ -179,6 +183,9 @@ def run_batch(
             if math.isfinite(outcome.run_s):
                 report.task_s += outcome.run_s
             report.cached += outcome.config_cached
+            report.plants_cached += outcome.plant_cached
+            if math.isfinite(outcome.cpu_s):
+                report.task_cpu_s += outcome.cpu_s
             if outcome.pid and report.pids is not None:
                 report.pids.add(outcome.pid)
             if on_outcome is not None:

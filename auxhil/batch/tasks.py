@@ -140,6 +140,10 @@ class TaskOutcome:
     config_cached: bool
     #: the worker process
     pid: int
+    #: True when it ran on a plant kept from an earlier task (or the worker's warm-up)
+    plant_cached: bool = False
+    #: the task's CPU time on the worker, s (against ``run_s``: what the machine's load took)
+    cpu_s: float = math.nan
 
 
 class WorkerCache:
@@ -231,7 +235,9 @@ def run_task(task: Task, cache: WorkerCache | None = None) -> TaskOutcome:
     """Run ``task``; a refused log or scenario becomes an error row, never an exception."""
     cache = CACHE if cache is None else cache
     start = time.perf_counter()
+    cpu = time.process_time()
     cached = False
+    plant_hits = cache.plant_hits
     try:
         if task.kind == "simulate":
             rows, cached = _simulate(task, cache)
@@ -243,7 +249,8 @@ def run_task(task: Task, cache: WorkerCache | None = None) -> TaskOutcome:
             rows = _validate(task, config, plant) if task.kind == "validate" else _replay(task, config, plant)
     except AuxhilError as err:
         rows = error_rows(task, str(err))
-    return TaskOutcome(task.index, rows, time.perf_counter() - start, cached, os.getpid())
+    return TaskOutcome(task.index, rows, time.perf_counter() - start, cached, os.getpid(),
+                       cache.plant_hits > plant_hits, time.process_time() - cpu)
 
 
 def base_row(task: Task) -> dict[str, Any]:

@@ -162,7 +162,8 @@ def _execute(args: argparse.Namespace, tasks: Sequence[Any], columns: Sequence[s
     LOG.info("results written in %.2f s", time.perf_counter() - start)
     sys.stdout.write(
         f"{report.done} of {report.tasks} tasks ({report.errors} failed) on {n_workers} workers in "
-        f"{report.wall_s:.2f} s (tasks' own time {report.task_s:.2f} s, {report.cached} from the config cache)\n"
+        f"{report.wall_s:.2f} s (tasks' own time {report.task_s:.2f} s, {report.task_cpu_s:.2f} s CPU; "
+        f"{report.cached} from the config cache, {report.plants_cached} on a kept plant)\n"
         f"wrote {files.parquet} and {files.csv} ({files.rows} rows){summary}\n"
     )
     if report.interrupted:
