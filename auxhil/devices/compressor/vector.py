@@ -195,9 +195,12 @@ class VectorCompressorHil:
         self._discharge_k = _arr([m._discharge_k for m in models])
         self._drop_cap = _arr([MAX_SUCTION_DROP * m.p_l for m in models])
         self._conductance = _arr([m.losses.conductance for m in models])
+        self._all_leak = bool((self._conductance > 0.0).all())
         self._enthalpy = _arr([m.enthalpy_rise_j_kg for m in models])
         self._max_flow = _arr([m.max_mass_flow_kg_s for m in models])
         self._internal = np.array([m.params.control == "internal" for m in models])
+        #: (ac_duty, stroke of that duty): the duty changes only with a command frame
+        self._duty_cache: tuple[Array, Array] = (np.full(self.n, np.nan), np.zeros(self.n))
         self._kp = _arr([m.params.controller_kp for m in models])
         self._ki = _arr([m.params.controller_ki_per_s for m in models])
         self._swash_tau = _arr([m.params.swash_time_constant_s for m in models])
@@ -402,7 +405,7 @@ class VectorCompressorHil:
         compressing = st * self._cos_phi - ct * self._sin_phi >= 0.0
         lost = np.where(moving & (K > 0.0), self._sum(dm * (shut & (dm > 0.0) & compressing)), 0.0)
         out = turned if moving.all() else self._leak_still(mass, v, turned, moving, h)
-        return np.where(K > 0.0, out, mass), lost
+        return (out if self._all_leak else np.where(K > 0.0, out, mass)), lost
 
     def _leak_still(self, mass: Array, v: Array, turned: Array, moving: Array, h: float) -> Array:
         """:func:`.leakage.leak_exact` (the exact logistic) for the shafts at rest."""
@@ -440,6 +443,14 @@ class VectorCompressorHil:
         out = np.where(lim <= row[:, 0], 0.0, inner)
         return np.where(~(lim < self._table_max) | (lim >= row[:, -1]), 1.0, out)
 
+    def _stroke_of_duty(self, duty: Array) -> Array:
+        """:meth:`Compressor.stroke_of_duty` per compressor (kept while the duties stay the same)."""
+        last, stroke = self._duty_cache
+        if not np.array_equal(last, duty):
+            stroke = _interp_held(self._duty, self._stroke, duty)
+            self._duty_cache = (np.array(duty, dtype=float), stroke)
+        return stroke
+
     def _clutch(
         self, h: float, was_locked: Array, w_p: Array, a_p: Array, t_load: Array, clutch: Array, w_s: Array,
     ) -> tuple[Array, Array, Array]:
@@ -469,7 +480,7 @@ class VectorCompressorHil:
         theta, mass, alpha, w_shaft, clutch, was_locked, integ = x
         dc = h / self._clutch_s
         clutch = np.where(u["ac_clutch"] >= 0.5, clutch + dc, clutch - dc)
-        clutch = np.where(clutch > 1.0, 1.0, np.where(clutch < 0.0, 0.0, clutch))
+        clutch = np.minimum(np.maximum(clutch, 0.0), 1.0)
         w_s = np.where(was_locked, w_p, w_shaft)
         wdot = np.where(was_locked, a_p, 0.0)
         dtheta = w_s * h
@@ -477,7 +488,7 @@ class VectorCompressorHil:
         q = tan_a * w_s
         q = q * q
         drop = self._suction_k * q
-        p_le = self._p_l - np.where(drop < self._drop_cap, drop, self._drop_cap)
+        p_le = self._p_l - np.minimum(drop, self._drop_cap)
         p_re = self._p_r + self._discharge_k * q
         g1 = 1.0 / self._gamma
         v_l = (self._C / p_le) ** g1
@@ -490,16 +501,13 @@ class VectorCompressorHil:
         mass, lost = self._leak(g, mass, theta_next, v_off, k, h, dtheta > 0.0)
         w_next, locked, t_pulley = self._clutch(h, was_locked, w_p, a_p, t_load, clutch, w_s)
         m_d = (v_off + k) / v_l - (v_off - k) / v_r
-        mdot = self._cylinders * np.where(m_d > 0.0, m_d, 0.0) * w_s / TWO_PI - lost / h
-        mdot = np.where(mdot > 0.0, mdot, 0.0)
+        mdot = np.maximum(self._cylinders * np.maximum(m_d, 0.0) * w_s / TWO_PI - lost / h, 0.0)
         limit = self.stroke_limit(u["ac_torque_limit_nm"], w_s)
         err = u["ac_cooling_demand"] - mdot / self._max_flow
         integ_run = np.maximum(0.0, np.minimum(limit, integ + self._ki * err * h))
         integ = np.where(self._internal & was_locked, integ_run, integ)
-        cmd = np.where(self._internal, np.maximum(0.0, self._kp * err + integ),
-                       _interp_held(self._duty, self._stroke, u["ac_duty"]))
-        cmd = np.where(cmd > limit, limit, cmd)
-        cmd = np.where(cmd > 1.0, 1.0, cmd)
+        cmd = np.where(self._internal, np.maximum(0.0, self._kp * err + integ), self._stroke_of_duty(u["ac_duty"]))
+        cmd = np.minimum(np.minimum(cmd, limit), 1.0)
         alpha_cmd = np.arctan(cmd * self._tan_max)
         if self._decay_h != h:
             self._decay_h = h
