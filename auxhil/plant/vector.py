@@ -9,16 +9,19 @@ what :meth:`auxhil.plant.plant.Plant.step` does for each, in the same order:
 * the inputs completed with each plant's defaults, clamped to their physical
   range, a non-finite value replaced by the default (both counted per input);
 * the belt in speed mode (per-plant ratios, inertias and filter; torque mode's engine model is not vectorised);
-* each device's vectorised kernel at the base step, its rotor's inertial
-  torque added, the crank load summed in the devices' order;
+* each device's vectorised kernel at the base step (its shaft speed, and its
+  shaft acceleration in ``u[SHAFT_ACCEL]``), its rotor's inertial torque
+  added, the crank load summed in the devices' order;
 * a plant whose device outputs or state turn non-finite gets that device
   reset to its initial state and publishes its idle outputs (counted).
 
-Belt and hil pump: 9 100 plants per core in real time at ``N = 1000`` against
-330 stepped one by one (``benchmarks/vector_bench.py``, ``docs/speed.md``).
-Devices need a vectorised kernel (``auxhil.devices.vector`` lists the ones
-that have one); the kernels stay beside their readable scalar models and are
-tested equal to them.
+A device with a vectorised kernel (``auxhil.devices.vector`` lists them) runs
+as arrays; the kernels stay beside their readable scalar models and are tested
+equal to them.  A device without one runs as ``N`` scalar models stepped one
+after the other inside the same step (:class:`LoopedDevice`), at the cost of a
+single plant's device each.  Belt, compressor and pump: about 700 plants per
+core in real time at ``N = 1000`` on a loaded machine, 17x the same plants
+stepped one by one (``benchmarks/vector_bench.py``, ``docs/speed.md``).
 """
 
 from __future__ import annotations

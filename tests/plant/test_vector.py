@@ -99,7 +99,9 @@ def test_unknown_devices_are_refused() -> None:
 
 def test_the_whole_plant_equals_single_plants_the_alternator_looped() -> None:
     """Compressor and pump as arrays, the alternator as N scalar models inside the same step: every output
-    of every plant equals ``build_plant``'s (rtol 1e-12 as above; the alternator's own outputs bit for bit)."""
+    of every plant equals ``build_plant``'s: rtol 1e-12, with an absolute 1e-9 for the torques passing through
+zero (the compressor kernel's tolerance, see tests/devices/test_compressor_vector.py); the alternator's own
+outputs bit for bit (the same scalar code on the same inputs)."""
     rng = np.random.default_rng(11)
     configs = [load_config(None, {
         "belt.alternator_speed_ratio": float(rng.uniform(2.5, 3.2)),

@@ -1,30 +1,36 @@
 """The hil compressor (:class:`~auxhil.devices.compressor.model.Compressor`) for ``N`` compressors at once.
 
 Every parameter and state is an array over the ``N`` compressors (a sweep's
-points), the trapped masses of shape ``(N, C)`` (``C`` the largest cylinder
-count; a compressor with fewer cylinders has the rest masked out).  One
-:meth:`VectorCompressorHil.step` advances them all with numpy.  What the
-scalar model decides per frame by branches is decided here per element by
-masks, each branch evaluated for every element and the right one kept
-(``np.where``):
+points), the trapped masses of shape ``(C, N)`` (``C`` the largest cylinder
+count; a compressor with fewer cylinders has the rest masked out, as a
+shorter Gauss rule has zero weights).  One :meth:`VectorCompressorHil.step`
+advances them all with numpy.  What the scalar model decides per frame by
+branches is decided here per element by masks, each branch evaluated and the
+right one kept:
 
 * the clutch (locked, slipping, re-locking) and the stroke control
   (external characteristic or internal PI controller, the torque limit);
 * each cylinder's sweep: which dead centre lies ahead, whether the sweep
-  passes it (two stretches either side, the second empty otherwise), where on
-  each stretch the valve ahead opens (:func:`.kernel.stretch`);
+  passes it (the stretch beyond it computed for those cylinders only), where
+  on each stretch the valve ahead opens (:func:`.kernel.stretch`);
 * the kernel the scalar model picks: the mean sweep in the hil frame, the
   instantaneous torque for a shaft at rest, a long sweep cut into equal
   passes; the blow-by explicit while turning, the exact logistic at rest.
 
 The arithmetic is that of the readable kernel (:mod:`.kernel`) and of
-:mod:`.leakage`, which :mod:`.fast` (what the scalar model runs in the frame)
-is tested equal to; the constants are taken from scalar :class:`Compressor`
+:mod:`.leakage`, with what :mod:`.fast` does differently without changing the
+physics: volumes by the angle-sum identities (the only trigonometry is per
+compressor), the inertia torque's second harmonic and ``sum p_cc dV`` in
+closed form.  The constants are taken from scalar :class:`Compressor`
 objects built from each compressor's parameters.  Results agree with ``N``
-scalar plants to ``rtol = 1e-12`` rather than bit for bit: numpy's ``exp``,
-``log``, ``cos`` and powers may differ from ``math``'s in the last bit, the
-written-out kernel sums in another order, and sums over cylinders are
-pairwise (``tests/devices/test_compressor_vector.py``).
+scalar plants to ``rtol = 1e-12`` (with an absolute floor of 1e-12 of each
+signal's range) rather than bit for bit: numpy's ``exp``, ``log``, ``cos``
+and powers may differ from ``math``'s in the last bit, and the sums run in
+another order (``tests/devices/test_compressor_vector.py``).
+
+Speed: belt + compressor + pump, about 700 plants per core in real time at
+``N = 1000`` on a loaded 2-core machine, 17x the plants stepped one by one
+(``benchmarks/vector_bench.py``, ``docs/speed.md``).
 """
 
 from __future__ import annotations
