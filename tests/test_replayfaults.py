@@ -74,10 +74,11 @@ def test_field_open_in_replay_decays_with_the_field_time_constant(drive_log: Pat
     sim, rep = _both(drive_log, {"fault": "alternator.field_open", "at_s": 0.4})
     mp = _drive().config.section("alternator", MachineParams)
     k = math.ceil(0.4 / sim.step_s)
-    i = rep.column("alt_exc_current_a")[k:] + mp.freewheel_diode_drop_v / mp.rotor_resistance_ohm  # type: ignore[attr-defined]
+    r_f = mp.rotor_resistance_at(rep.column("alt_rotor_temp_c")[k])  # type: ignore[attr-defined]  # the winding at its temperature
+    i = rep.column("alt_exc_current_a")[k:] + mp.freewheel_diode_drop_v / r_f  # type: ignore[attr-defined]
     h = sim.step_s
     slope = np.polyfit(np.arange(10, 120) * h, np.log(i[10:120]), 1)[0]
-    assert_allclose(-1.0 / slope, mp.rotor_inductance_h / mp.rotor_resistance_ohm, rtol=0.01)
+    assert_allclose(-1.0 / slope, mp.rotor_inductance_h / r_f, rtol=0.01)
     n = rep.steps  # type: ignore[attr-defined]
     assert_allclose(rep.column("alt_exc_current_a"), sim.column("alt_exc_current_a")[:n], rtol=1e-9, atol=1e-9)  # type: ignore[attr-defined]
 
