@@ -1,104 +1,222 @@
-"""Recording every frame to a log file in any format python-can writes.
+"""Recording every frame to a log file in any format python-can writes, off the frame.
 
 :class:`Recorder` chooses the format by the file's extension (``.asc``,
-``.blf``, ``.log``, ``.csv``, ``.trc``, ``.mf4``, ``.asc.gz`` ...) through
-:class:`can.Logger`, or rotates by size through
-:class:`can.SizedRotatingLogger` when ``max_bytes`` is given.  Frames are
-buffered by the writer; :meth:`Recorder.flush_if_due` (called by the loop
-every frame) pushes them to the file at least once a second, and
-:meth:`Recorder.close` flushes and finishes the file so python-can reads it
-back complete.  A write that fails is counted and logged (rate-limited),
-never raised into the loop.
+``.blf``, ``.log``, ``.csv``, ``.trc``, ``.mf4``, ``.asc.gz`` ...) and rotates
+by size with ``max_bytes`` (see :class:`~auxhil.bus.logfile.LogFile`, which
+also says what a failed write does).
+
+The loop only enqueues: :meth:`Recorder.record` appends the frame to a bounded
+queue (a ``deque`` append, ~0.1 us); when the queue holds ``queue_frames``
+frames, the frame is dropped and counted.  A writer thread takes the frames
+off the queue every ``poll_s``, hands them to the python-can writer and
+commits the file at least every ``flush_interval_s`` (on a kill -9, at most
+that much is lost).  :meth:`Recorder.close` writes what is queued and
+finishes the file (an ``.mf4`` is converted from its spool then).
+
+The writer thread must not hold up the loop on the GIL:
+
+* it runs at the loop's priority (``priority``, the daemon's
+  ``runtime.realtime_priority``: SCHED_FIFO at the same level), so that a
+  CPU-bound process the loop preempts cannot preempt the writer while it holds
+  the GIL and leave the loop waiting behind it (a priority inversion);
+* it holds the GIL in slices of at most ``SLICE_S`` (0.1 ms) and then
+  sleeps ``YIELD_S``, so that a loop waking up for its frame takes the GIL
+  at once instead of after the interpreter's 5 ms switch interval.
+
+Both are needed: the first bounds how long a slice can last on a loaded
+machine, the second how long a frame can wait for one.
 """
 
 from __future__ import annotations
 
+import collections
 import logging
+import os
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import can
 
-from auxhil.errors import LogError, MissingExtraError
+from auxhil.bus.logfile import LogFile
 
 LOG = logging.getLogger(__name__)
 
+#: frames the queue holds before frames are dropped (about 20 s of the shipped daemon's traffic)
+QUEUE_FRAMES = 32_768
+#: longest the writer holds the GIL in one go, s; then it sleeps YIELD_S
+SLICE_S = 100e-6
+YIELD_S = 50e-6
+
+
+@dataclass(frozen=True)
+class RecorderCounters:
+    """What a recording did, frames."""
+
+    #: handed to :meth:`Recorder.record` and queued
+    enqueued: int
+    #: in the file (as of the writer's last commit)
+    written: int
+    #: not queued: the queue was full
+    dropped: int
+    #: failed writes (the first ``OSError`` ends the recording) and frames the format refused
+    write_errors: int
+    #: queued but never in the file: handed to the writer after a failed write
+    unwritten: int
+
+    def as_dict(self) -> dict[str, int]:
+        return asdict(self)
+
+
+def _set_priority(priority: int) -> None:
+    """SCHED_FIFO ``priority`` for the calling thread (no-op at 0; the daemon already warned if it cannot)."""
+    if priority <= 0:
+        return
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))  # 0: this thread (Linux)
+    except (OSError, AttributeError) as err:
+        LOG.debug("recorder writer: could not set SCHED_FIFO %d: %s", priority, err)
+
 
 class Recorder:
-    """Writes frames to ``path``; see the module doc."""
+    """Records frames to ``path`` through a writer thread; see the module doc."""
 
-    def __init__(self, path: str | Path, max_bytes: int | None = None, flush_interval_s: float = 1.0) -> None:
-        self.path = Path(path)
-        self.max_bytes = max_bytes
+    def __init__(
+        self,
+        path: str | Path,
+        max_bytes: int | None = None,
+        flush_interval_s: float = 1.0,
+        *,
+        queue_frames: int = QUEUE_FRAMES,
+        priority: int = 0,
+        poll_s: float = 0.02,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.file = LogFile(path, max_bytes)
+        self.path = self.file.path
         self.flush_interval_s = flush_interval_s
-        #: frames written
-        self.frames = 0
-        #: writes that failed
-        self.errors = 0
-        self._next_flush: float | None = None
-        self._next_log = 0.0
+        self.queue_frames = queue_frames
+        self.priority = priority
+        self.poll_s = poll_s
+        self._clock = clock
+        self._queue: collections.deque[can.Message] = collections.deque()
+        self._enqueued = 0
+        self._dropped = 0
+        self._wake = threading.Event()
+        self._stopping = False
+        self._requests: list[threading.Event] = []
         self._closed = False
-        try:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            if max_bytes:
-                self._writer: Any = can.SizedRotatingLogger(base_filename=str(self.path), max_bytes=int(max_bytes))
-            else:
-                self._writer = can.Logger(str(self.path))
-        except (ImportError, NotImplementedError) as err:  # python-can's MF4Writer without asammdf
-            raise MissingExtraError("asammdf", "mf4") from err
-        except (OSError, ValueError) as err:
-            raise LogError(
-                f"{self.path}: expected a writable log file of a format python-can writes, but got {err}"
-            ) from err
+        self._thread = threading.Thread(target=self._run, name="auxhil-recorder", daemon=True)
+        self._thread.start()
+
+    # -- the loop's side ---------------------------------------------------
 
     def record(self, msg: can.Message) -> None:
-        """Write one frame (sent or received)."""
-        try:
-            self._writer.on_message_received(msg)
-            self.frames += 1
-        except Exception as err:  # a full disk must not stop the loop
-            self._failed(err)
+        """Queue one frame (sent or received) for the writer; drop and count it when the queue is full."""
+        if len(self._queue) < self.queue_frames:
+            self._queue.append(msg)
+            self._enqueued += 1
+        else:
+            self._dropped += 1
 
-    def flush_if_due(self, now_s: float) -> None:
-        """Push buffered frames to the file when the last flush is ``flush_interval_s`` old."""
-        if self._next_flush is None:
-            self._next_flush = now_s + self.flush_interval_s
-            return
-        if now_s >= self._next_flush:
-            self._next_flush = now_s + self.flush_interval_s
-            self.flush()
+    # -- counters ----------------------------------------------------------
 
-    def flush(self) -> None:
-        """Push buffered frames to the file now."""
-        writer = getattr(self._writer, "writer", self._writer)  # SizedRotatingLogger wraps one
-        try:
-            flush_container = getattr(writer, "_flush", None)  # BLFWriter buffers a container
-            if callable(flush_container):
-                flush_container()
-            file = getattr(writer, "file", None)
-            if file is not None and not file.closed:
-                file.flush()
-        except Exception as err:
-            self._failed(err)
+    @property
+    def frames(self) -> int:
+        """Frames in the file (as of the writer's last commit)."""
+        return self.file.written
+
+    @property
+    def errors(self) -> int:
+        return self.file.write_errors
+
+    def counters(self) -> RecorderCounters:
+        return RecorderCounters(
+            enqueued=self._enqueued,
+            written=self.file.written,
+            dropped=self._dropped,
+            write_errors=self.file.write_errors,
+            unwritten=self.file.unwritten,
+        )
+
+    @property
+    def native_id(self) -> int | None:
+        """The writer thread's kernel id (for its scheduling policy)."""
+        return self._thread.native_id
+
+    # -- the writer thread -------------------------------------------------
+
+    def sync(self, timeout_s: float = 10.0) -> bool:
+        """Wait until what was queued so far is written and committed; False on a time-out."""
+        if not self._thread.is_alive():
+            return False
+        done = threading.Event()
+        self._requests.append(done)
+        self._wake.set()
+        return done.wait(timeout_s)
+
+    def _run(self) -> None:
+        _set_priority(self.priority)
+        last = self._clock()
+        while True:
+            self._wake.wait(self.poll_s)
+            self._wake.clear()
+            stopping = self._stopping
+            self._drain()
+            now = self._clock()
+            requests = self._requests
+            if requests or stopping or now - last >= self.flush_interval_s:
+                self.file.commit()
+                last = now
+                self._requests = []
+                for done in requests:
+                    done.set()
+            if stopping:
+                return
+
+    def _drain(self) -> None:
+        """Write what is queued, in slices of at most ``SLICE_S`` of GIL time (see the module doc)."""
+        queue = self._queue
+        pop = queue.popleft
+        write = self.file.write
+        clock = time.perf_counter
+        sleep = time.sleep
+        t_slice = clock()
+        n = 0
+        while queue:  # only this thread pops: a non-empty queue stays non-empty until popped
+            write(pop())
+            n += 1
+            if not n & 7 and clock() - t_slice > SLICE_S:
+                sleep(YIELD_S)
+                t_slice = clock()
+
+    # -- life cycle ----------------------------------------------------------
 
     def close(self) -> None:
-        """Flush and finish the file (idempotent)."""
+        """Write what is queued, finish the file (idempotent), log the counts."""
         if self._closed:
             return
         self._closed = True
-        try:
-            self._writer.stop()
-        except Exception as err:
-            self._failed(err)
-        LOG.info("recorded %d frames to %s (%d write errors)", self.frames, self.path, self.errors)
-
-    def _failed(self, err: Exception) -> None:
-        self.errors += 1
-        if self.errors == 1 or self.errors % 1000 == 0:
-            LOG.error("recording to %s failed (%d so far): %s", self.path, self.errors, err)
+        self._stopping = True
+        self._wake.set()
+        self._thread.join()
+        self._drain()  # anything queued after the thread's last look (the loop has stopped)
+        self.file.close()
+        c = self.counters()
+        line = (
+            f"recorded {c.written} frames to {self.file.file_path} (queued {c.enqueued}, dropped {c.dropped}, "
+            f"write errors {c.write_errors})"
+        )
+        if c.write_errors or c.dropped or c.unwritten:
+            LOG.warning("%s", line)
+        else:
+            LOG.info("%s", line)
 
     def __enter__(self) -> Recorder:
         return self
 
-    def __exit__(self, *exc: object) -> None:
+    def __exit__(self, *exc: Any) -> None:
         self.close()

@@ -2,7 +2,8 @@
 
 Per frame (the measured *compute*, see :mod:`auxhil.runtime.loop`):
 
-1. drain every bus (bounded), each frame handed to ``codec.feed`` and the recorder,
+1. drain every bus (bounded), each frame handed to ``codec.feed`` and queued for the recorder
+   (written by its own thread, :mod:`auxhil.bus.recorder`),
 2. ``codec.inputs(now)`` (newest value per input, timeouts applied),
 3. ``plant.step(inputs)`` once (plus bounded catch-up steps after skipped frames),
 4. ``codec.frames_due(tick, frame_s, outputs, status)`` on the cycle-time grid,
@@ -24,14 +25,16 @@ The parts, each built once at start and then only run:
   collection inside a frame.
 
 Between frames (housekeeping, in the frame's slack) the ECU driver reads
-what the simulator sent, lost buses are reopened, the recorder is flushed,
-a finished reload is swapped in, the ``SIM_Status`` fields are refreshed,
-the watchdog beats (and the young GC generations are collected), the status
-line is written, and then every observer in :attr:`Daemon.observers` is
-called with ``(tick, now)``: benchmarks and tools watch the daemon there.
+what the simulator sent, lost buses are reopened, a finished reload is
+swapped in, the ``SIM_Status`` fields are refreshed, the watchdog beats
+(and the young GC generations are collected), the status line is written,
+and then every observer in :attr:`Daemon.observers` is called with
+``(tick, now)``: benchmarks and tools watch the daemon there.
 
 Signals: SIGTERM and SIGINT stop the loop after the current frame (then
-flush, close, summary, exit 0).  SIGHUP reloads the parameter file.
+flush, close, summary, exit 0).  SIGHUP reloads the parameter file.  While
+recording, SIGXFSZ is ignored: a file size limit ends the recording (its
+write fails with EFBIG), not the daemon.
 """
 
 from __future__ import annotations
@@ -94,9 +97,11 @@ class DaemonResult:
     #: parameter reloads applied / refused
     reloads: int
     reloads_refused: int
-    #: frames recorded (received + sent), 0 without a recorder
+    #: frames recorded (received + sent) that reached the file, 0 without a recorder
     recorded: int = 0
     extra: dict[str, Any] = field(default_factory=dict)
+    #: the recorder's counters (enqueued, written, dropped, write_errors, unwritten); empty without one
+    recording: dict[str, int] = field(default_factory=dict)
 
     def summary(self) -> str:
         bus = ", ".join(
@@ -107,7 +112,12 @@ class DaemonResult:
         return (
             f"auxhil stopped ({self.stop_reason}) at t={self.sim_time_s:.2f} s: {self.stats.line()}; "
             f"bus {bus}; device faults {faults}; reloads {self.reloads} (refused {self.reloads_refused})"
-            + (f"; recorded {self.recorded} frames" if self.recorded else "")
+            + (
+                f"; recorded {self.recorded} frames (queued {self.recording['enqueued']}, dropped "
+                f"{self.recording['dropped']}, write errors {self.recording['write_errors']})"
+                if self.recording
+                else ""
+            )
             + (
                 f"; simulated time caught up {self.extra['catchup_steps']} steps, jumped {self.extra['resyncs']} times"
                 if self.extra.get("catchup_steps") or self.extra.get("resyncs")
@@ -342,8 +352,6 @@ class Daemon:
             self.ecu_driver.service(now)
         if not self.buses.up:
             self.buses.poll(now)
-        if self.recorder is not None:
-            self.recorder.flush_if_due(now)
         reloaded = self.reloader.poll(self.config, self.plant)
         if reloaded is not None:
             self.plant = reloaded.plant
@@ -408,7 +416,12 @@ class Daemon:
             if self.ecu_driver is not None:
                 self.ecu_driver.open()
             if self.record_path is not None:
-                self.recorder = Recorder(self.record_path, max_bytes=self.record_max_bytes)
+                # the writer thread at the loop's priority (see auxhil.bus.recorder)
+                self.recorder = Recorder(
+                    self.record_path,
+                    max_bytes=self.record_max_bytes,
+                    priority=self.config.runtime.realtime_priority,
+                )
                 self._record = self.recorder.record
             if self.control is not None:
                 self.control.start(self._announce)
@@ -460,9 +473,9 @@ class Daemon:
             self.watchdog.stopping()
             for sig, handler in old.items():
                 signal.signal(sig, handler)
-            recorded = self.recorder.frames if self.recorder is not None else 0
+            recorder = self.recorder
             self.close()
-        result = self.result(recorded)
+        result = self.result(recorder.counters().as_dict() if recorder is not None else None)
         LOG.info("%s", result.summary())
         if self.summary_stream is not None:
             try:
@@ -472,7 +485,8 @@ class Daemon:
                 pass
         return result
 
-    def result(self, recorded: int = 0) -> DaemonResult:
+    def result(self, recording: dict[str, int] | None = None) -> DaemonResult:
+        recording = dict(recording or {})
         return DaemonResult(
             stop_reason=self.loop.stop_reason,
             stats=self.loop.stats.snapshot(),
@@ -482,7 +496,8 @@ class Daemon:
             device_faults=dict(self.plant.counters.device_faults),
             reloads=self.reloads,
             reloads_refused=self.reloads_refused,
-            recorded=int(recorded or 0),
+            recorded=recording.get("written", 0),
+            recording=recording,
             extra={"catchup_steps": self.catchup_steps, "resyncs": self.resyncs, "watchdog": self.watchdog.counters()},
         )
 
@@ -496,4 +511,6 @@ class Daemon:
         old: dict[int, Any] = {}
         for sig, handler in ((signal.SIGTERM, stop), (signal.SIGINT, stop), (signal.SIGHUP, hup)):
             old[sig] = signal.signal(sig, handler)
+        if self.recorder is not None:  # a file size limit ends the recording (EFBIG), not the daemon
+            old[signal.SIGXFSZ] = signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
         return old
