@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import IO, Any
 
 import can
+from can.io.blf import FILE_HEADER_SIZE
 from can.io.player import MESSAGE_READERS
 
 from auxhil.errors import LogError
@@ -178,6 +179,8 @@ class LogSource:
                     if self._good(msg, f"line {lines.line}"):
                         yield msg
                 return
+            except LogError:  # a record refused by _good, already one line
+                raise
             except Exception as err:  # python-can raises ValueError, IndexError, KeyError, ... on a bad line
                 where = f"{self.path}:{lines.line}"
                 if not first_seen and resume_after == 0:
@@ -196,9 +199,14 @@ class LogSource:
 
     def _blf(self) -> Iterator[can.Message]:
         with self.path.open("rb") as probe:
-            head = probe.read(8)
-        if len(head) < 8 or head[:4] != b"LOGG":
+            head = probe.read(FILE_HEADER_SIZE)
+        if head[:4] != b"LOGG":
             raise LogError(f"{self.path}: byte 0: expected a BLF file header ('LOGG'), but got {head[:4]!r}")
+        if len(head) < FILE_HEADER_SIZE:  # python-can's reader would fail on its own struct
+            raise LogError(
+                f"{self.path}: byte {len(head)}: expected a BLF file header of {FILE_HEADER_SIZE} bytes, "
+                f"but got a file of {len(head)} bytes"
+            )
         header_size = struct.unpack_from("<I", head, 4)[0]
         with self.path.open("rb") as fh:
             header = fh.read(header_size)
@@ -223,6 +231,8 @@ class LogSource:
                         self._start(reader, msg)
                         yield msg
                 return
+            except LogError:  # a record refused by _good, already one line
+                raise
             except Exception as err:  # BLFParseError, zlib.error, struct.error
                 pos = stream.tell()
                 where = f"{self.path}: byte {pos} (after record {count})"
@@ -262,6 +272,8 @@ class LogSource:
                 if self._good(msg, f"record {count}"):
                     self._start(reader, msg)
                     yield msg
+        except LogError:  # a record refused by _good, already one line
+            raise
         except Exception as err:
             self._bad(f"{self.path}: record {count + 1} (the rest of the file cannot be read)", err)
         finally:
@@ -286,6 +298,9 @@ class LogSource:
     def _good(self, msg: can.Message, where: str) -> bool:
         if not math.isfinite(msg.timestamp):
             self._bad(f"{self.path}: {where}", ValueError(f"non-finite timestamp {msg.timestamp!r}"))
+            return False
+        if msg.dlc > 8 and not msg.is_fd:  # DLC 9-15 of a classic frame (python-can's ASC reader gives 12-64)
+            self._bad(f"{self.path}: {where}", ValueError(f"a classic frame with DLC {msg.dlc} (at most 8)"))
             return False
         self.frames += 1
         return True

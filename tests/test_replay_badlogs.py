@@ -104,3 +104,47 @@ def test_missing_log_and_unknown_format_are_clear(tmp_path: Path) -> None:
     odd.write_text("hello")
     with pytest.raises(LogError, match="expected a log format python-can reads"):
         replay_log(odd, scenario().config)
+
+
+def _dlc15_asc(path: Path) -> Path:
+    path.write_text(
+        "date Wed Dec 16 09:00:00.000 am 2026\nbase hex  timestamps absolute\ninternal events logged\n"
+        "Begin Triggerblock Wed Dec 16 09:00:00.000 am 2026\n"
+        "   0.001000 1  100             Rx   d 8 01 02 03 04 05 06 07 08\n"
+        "   0.002000 1  100             Rx   d f 01 02 03 04 05 06 07 08\n"
+        "   0.003000 1  100             Rx   d 8 01 02 03 04 05 06 07 08\n"
+        "End TriggerBlock\n"
+    )
+    return path
+
+
+def _dlc15_blf(path: Path) -> Path:
+    with can.BLFWriter(str(path)) as w:
+        for i, dlc in enumerate((8, 15, 8)):
+            w.on_message_received(can.Message(timestamp=1.7e9 + 0.001 * i, arbitration_id=0x100, dlc=dlc,
+                                              data=bytes(range(1, 9)), is_extended_id=False, check=False))
+    return path
+
+
+@pytest.mark.parametrize(("make", "where", "dlc"), [(_dlc15_asc, "line 6", 64), (_dlc15_blf, "record 2", 15)])
+def test_a_classic_frame_with_a_dlc_above_8_is_refused_in_one_line_or_skipped(
+    tmp_path: Path, make: object, where: str, dlc: int
+) -> None:
+    """DLC 9-15 on a classic frame (python-can's ASC reader turns hex f into 64) is a bad record."""
+    log = make(tmp_path / ("dlc.asc" if "line" in where else "dlc.blf"))  # type: ignore[operator]
+    with pytest.raises(LogError) as err:
+        list(LogSource(log))
+    assert str(err.value) == (
+        f"{log}: {where}: expected a readable {log.suffix} record, but got a classic frame with DLC {dlc} (at most 8)"
+    )
+    src = LogSource(log, skip_bad=True)
+    assert [m.dlc for m in src] == [8, 8]
+    assert src.skipped == 1
+
+
+def test_a_7_byte_blf_says_how_short_it_is(tmp_path: Path) -> None:
+    log = tmp_path / "seven.blf"
+    log.write_bytes(b"LOGG\x90\x00\x00")
+    with pytest.raises(LogError) as err:
+        list(LogSource(log))
+    assert str(err.value) == f"{log}: byte 7: expected a BLF file header of 144 bytes, but got a file of 7 bytes"

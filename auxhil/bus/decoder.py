@@ -8,7 +8,8 @@ each counted in :class:`CodecCounters`:
 * CAN FD frames (any id) are counted too (``fd_frames``), whatever happens to them next;
 * an id no mapped message has on that bus role: counted (``unknown_id``), ignored;
 * CAN FD frame for a classic message: counted (``fd_on_classic``), ignored;
-* wrong data length: counted (``wrong_length``), ignored;
+* wrong data length, or a DLC that is not the data's length (a classic frame
+  with DLC 9-15 claims 8 bytes and is refused): counted (``wrong_length``), ignored;
 * a frame whose alive counter did not change since the previous one: counted
   (``stale_alive``), its values ignored and it does not refresh the timeout
   (a frozen counter therefore times out like a silent sender);
@@ -292,7 +293,7 @@ class Decoder:
             c.fd_on_classic += 1
             return None
         data = msg.data
-        if data is None or len(data) != rx.length:
+        if data is None or len(data) != rx.length or msg.dlc != rx.length:  # also a classic frame with DLC 9-15
             c.wrong_length += 1
             self.diag.bits |= DIAG_MALFORMED
             return None

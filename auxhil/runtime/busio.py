@@ -94,8 +94,11 @@ class BusPort:
         filters: list[dict[str, Any]] | None = None,
         opener: Opener | None = None,
         timer: Callable[[], float] = time.perf_counter,
+        label: str | None = None,
     ) -> None:
         self.name = name
+        #: how the log names this port (``name``; the ECU emulator's ports say whose they are)
+        self.label = label or name
         self.interface = interface
         self.channel = channel
         self.params = params
@@ -162,7 +165,7 @@ class BusPort:
             ) from err
         LOG.info(
             "%s bus open: %s %s (%s filters)",
-            self.name, self.interface, self.channel, "kernel" if self.kernel_filtered else "codec",
+            self.label, self.interface, self.channel, "kernel" if self.kernel_filtered else "codec",
         )
 
     def close(self) -> None:
@@ -171,7 +174,7 @@ class BusPort:
             try:
                 bus.shutdown()
             except BUS_EXCEPTIONS as err:
-                LOG.warning("%s bus: shutdown failed: %s", self.name, err)
+                LOG.warning("%s bus: shutdown failed: %s", self.label, err)
 
     def lose(self, now: float, err: BaseException | str) -> None:
         """Mark the interface lost: shut it down and schedule a reopen."""
@@ -179,7 +182,7 @@ class BusPort:
             return
         self.losses += 1
         LOG.warning(
-            "%s bus lost (%s); reopening in %.2f s (loss %d)", self.name, err, self._backoff, self.losses
+            "%s bus lost (%s); reopening in %.2f s (loss %d)", self.label, err, self._backoff, self.losses
         )
         self.close()
         self._consecutive_failures = 0
@@ -197,11 +200,11 @@ class BusPort:
         except BUS_EXCEPTIONS as err:
             self._backoff = min(self._backoff * 2.0, self.params.reopen_backoff_max_s)
             self._next_attempt = now + self._backoff
-            LOG.warning("%s bus: reopen failed (%s); next attempt in %.2f s", self.name, err, self._backoff)
+            LOG.warning("%s bus: reopen failed (%s); next attempt in %.2f s", self.label, err, self._backoff)
             return False
         self.reopens += 1
         self._backoff = self.params.reopen_backoff_s
-        LOG.warning("%s bus reopened: %s %s", self.name, self.interface, self.channel)
+        LOG.warning("%s bus reopened: %s %s", self.label, self.interface, self.channel)
         return True
 
     # -- per frame ---------------------------------------------------------
@@ -253,7 +256,7 @@ class BusPort:
             self.received += n
             if self.recv_garbage == 1 or not self.recv_garbage & 1023:
                 LOG.warning("%s bus: bad frame skipped (%d so far): %s: %s",
-                            self.name, self.recv_garbage, type(err).__name__, err)
+                            self.label, self.recv_garbage, type(err).__name__, err)
         return n
 
     def _shed(self, recv: Callable[[float], can.Message | None], t_end: float) -> None:
@@ -329,16 +332,21 @@ class BusSet:
         roles: tuple[str, ...] | list[str],
         filters_of: Callable[[str], list[dict[str, Any]]],
         opener: Opener | None = None,
+        owner: str = "",
     ) -> None:
         self.params = params
-        main = BusPort("main", params.interface, params.channel, params, opener=opener)
+        # ``owner`` ("ECU emulator") names ports in the log that are not the simulator's own, so that one
+        # interface failing on both sides reads as two buses, never as the simulator's bus lost twice
+        prefix = f"{owner} " if owner else ""
+        main = BusPort("main", params.interface, params.channel, params, opener=opener, label=f"{prefix}main")
         self.ports: list[BusPort] = [main]
         #: role -> port
         self.by_role: dict[str, BusPort] = {}
         main_filters: list[dict[str, Any]] = []
         for role in roles:
             if role == "lin" and params.lin_interface is not None and params.lin_channel is not None:
-                lin = BusPort("lin", params.lin_interface, params.lin_channel, params, opener=opener)
+                lin = BusPort("lin", params.lin_interface, params.lin_channel, params, opener=opener,
+                              label=f"{prefix}lin")
                 lin.filters = list(filters_of(role)) or None
                 self.ports.append(lin)
                 self.by_role[role] = lin

@@ -251,7 +251,7 @@ class Daemon:
             if hasattr(ecu, "frames_due")
             else EcuEmulator(ecu, Codec.from_config(self.config, self.plant.output_names))
         )
-        buses = BusSet(bus_params, tuple(self.codec.roles), lambda _role: [], opener)
+        buses = BusSet(bus_params, tuple(self.codec.roles), lambda _role: [], opener, owner="ECU emulator")
         return EcuDriver(source, buses, self.frame_s, self.clock.now, loop=loop)
 
     # -- compatible views of the parts -------------------------------------

@@ -113,6 +113,8 @@ def test_physical_range_is_tighter_than_the_dbc_range(config, plant_outputs) -> 
                                          is_extended_id=False)),
         ("wrong_length", lambda f: can.Message(arbitration_id=f.arbitration_id, data=bytes(f.data[:5]),
                                                is_extended_id=False)),
+        ("wrong_length", lambda f: can.Message(arbitration_id=f.arbitration_id, data=f.data, dlc=15,
+                                               is_extended_id=False, check=False)),  # a classic frame, DLC 15
         ("fd_on_classic", lambda f: can.Message(arbitration_id=f.arbitration_id, data=f.data, is_fd=True,
                                                 is_extended_id=False)),
         ("unknown_id", lambda f: can.Message(arbitration_id=0x7AB, data=f.data, is_extended_id=False)),

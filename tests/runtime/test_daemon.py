@@ -138,6 +138,33 @@ def test_plant_keeps_its_frame_while_the_bus_is_lost_and_reopened(busdouble: Any
         daemon.close()
 
 
+def test_one_interface_failing_logs_each_side_once_by_its_own_name(
+    busdouble: Any, tmp_path: Any, caplog: pytest.LogCaptureFixture
+) -> None:
+    """The simulator's and the built-in ECU's ports both lose the interface: one line each, told apart."""
+    path = tmp_path / "ecu.yaml"
+    path.write_text(
+        f"duration_s: 1.0\nfidelity: hil\nconfig: {load_config().source}\ninputs:\n  engine_speed_rpm: 1700\n",
+        encoding="utf-8",
+    )
+    opener = busdouble.Opener()
+    config = load_config(None, {"bus.lost_after_failures": 3, "bus.reopen_backoff_s": 2.0})
+    daemon = Daemon(config, clock=FakeClock(), ecu=load_scenario(path), opener=opener, notifier=Notifier({}))
+    try:
+        daemon.step_frames(20)
+        assert len(opener.buses) == 2  # the simulator's main bus and the ECU emulator's
+        for bus in opener.buses:
+            bus.fail_sends = 10**9  # the interface stops taking frames on both sides
+        with caplog.at_level("WARNING", logger="auxhil.runtime.busio"):
+            daemon.step_frames(200)
+        lost = [r.getMessage() for r in caplog.records if " bus lost " in r.getMessage()]
+        assert daemon.buses.ports[0].losses == 1
+        # (before, both said "main bus lost": one failure read as the simulator's bus lost twice)
+        assert sorted(m.split(" (")[0] for m in lost) == ["ECU emulator main bus lost", "main bus lost"]
+    finally:
+        daemon.close()
+
+
 def test_received_frames_go_through_the_codec_and_unknown_ids_are_counted(busdouble: Any) -> None:
     opener = busdouble.Opener()
     config = load_config()
