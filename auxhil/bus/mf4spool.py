@@ -80,6 +80,8 @@ class _Chunks:
     def add(self, msg: can.Message) -> None:
         self.frames += 1
         channel = can.util.channel2int(msg.channel) or 0
+        if not 0 <= channel <= 255:  # MF4's BusChannel is a byte; a channel named "bench-4702" has no number
+            channel = 0
         if msg.is_error_frame:  # rare: python-can's own per-frame path
             self.writer.on_message_received(msg)
             return
