@@ -128,7 +128,7 @@ class LogFile:
             if file is not None and not file.closed:
                 file.flush()
                 self._good = os.fstat(file.fileno()).st_size
-        except OSError as err:
+        except Exception as err:  # OSError (a full disk), or a writer in a state it cannot flush from
             self._fail(err)
             return
         self.written += self._pending
@@ -148,7 +148,7 @@ class LogFile:
             writer._write_header(end)
             file.seek(end)
 
-    def _fail(self, err: OSError) -> None:
+    def _fail(self, err: Exception) -> None:
         """The first failed write: cut the file back to its last good offset and stop writing to it."""
         self.write_errors += 1
         self.unwritten += self._pending

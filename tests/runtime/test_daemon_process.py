@@ -138,3 +138,29 @@ def test_sighup_reloads_a_valid_file_and_refuses_an_invalid_one(tmp_path: Path, 
         code, err = _stop(proc)
     assert code == 0, err
     assert "reloads 1 (refused 1)" in err
+
+
+def _file_size_limit(limit: int) -> None:
+    import resource  # noqa: PLC0415  (the child's limit, set between fork and exec)
+
+    resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+
+def test_a_file_size_limit_ends_the_recording_not_the_daemon_and_the_count_is_the_files(tmp_path: Path) -> None:
+    """A write that fails for real (EFBIG under RLIMIT_FSIZE; SIGXFSZ would kill a process that did not ignore it)."""
+    record = tmp_path / "limited.asc"
+    proc = subprocess.run(
+        [sys.executable, "-m", "auxhil", "run", "--duration", "3", "--quiet", "--record", str(record)],
+        cwd=ROOT, env=env(), capture_output=True, text=True, timeout=120, check=False,
+        preexec_fn=lambda: _file_size_limit(60_000),
+    )
+    assert proc.returncode == 0, proc.stderr  # the plant ran on to the end
+    assert "auxhil stopped (" in proc.stderr
+    errors = [line for line in proc.stderr.splitlines() if "ERROR" in line]
+    assert len(errors) == 1 and "stopped: a write failed" in errors[0], proc.stderr
+    m = re.search(r"recorded (\d+) frames \(queued (\d+), dropped 0, write errors 1\)", proc.stderr)
+    assert m, proc.stderr
+    written, queued = int(m.group(1)), int(m.group(2))
+    assert 0 < written < queued
+    assert len(_read_log(record)) == written  # the count is what reached the file
+    assert record.read_bytes().endswith(b"\n") and record.stat().st_size <= 60_000
