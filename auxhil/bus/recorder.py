@@ -8,23 +8,30 @@ also says what a failed write does).
 The loop only enqueues: :meth:`Recorder.record` appends the frame to a bounded
 queue (a ``deque`` append, ~0.1 us); when the queue holds ``queue_frames``
 frames, the frame is dropped and counted.  A writer thread takes the frames
-off the queue every ``poll_s``, hands them to the python-can writer and
-commits the file at least every ``flush_interval_s`` (on a kill -9, at most
-that much is lost).  :meth:`Recorder.close` writes what is queued and
-finishes the file (an ``.mf4`` is converted from its spool then).
+off the queue, hands them to the python-can writer and commits the file at
+least every ``flush_interval_s`` (on a kill -9, at most that much is lost).
+:meth:`Recorder.close` writes what is queued and finishes the file (an
+``.mf4`` is converted from its spool then).
 
 The writer thread must not hold up the loop on the GIL:
 
+* it writes in the loop's slack: the daemon calls :meth:`Recorder.kick` at
+  the end of its housekeeping, right before the loop sleeps (every
+  ``KICK_EVERY`` frames), and the writer then writes for at most
+  ``slack_s`` (0.4 ms of the 1.6 ms frame) from the kick, while the loop
+  sleeps and the GIL is free; a writer that wakes too late for the slack
+  waits for the next kick.  Without kicks (a stalled loop, a recorder used on
+  its own) it wakes every ``poll_s`` and holds the GIL in slices of at most
+  ``SLICE_S`` (0.1 ms), sleeping ``YIELD_S`` between them, so that a frame
+  never waits the interpreter's 5 ms switch interval for it;
 * it runs at the loop's priority (``priority``, the daemon's
   ``runtime.realtime_priority``: SCHED_FIFO at the same level), so that a
   CPU-bound process the loop preempts cannot preempt the writer while it holds
-  the GIL and leave the loop waiting behind it (a priority inversion);
-* it holds the GIL in slices of at most ``SLICE_S`` (0.1 ms) and then
-  sleeps ``YIELD_S``, so that a loop waking up for its frame takes the GIL
-  at once instead of after the interpreter's 5 ms switch interval.
+  the GIL and leave the loop waiting behind it (a priority inversion).
 
-Both are needed: the first bounds how long a slice can last on a loaded
-machine, the second how long a frame can wait for one.
+The first keeps the writer off the frame's GIL time, the second keeps a busy
+machine from stretching the writer's slices.  The writer is not pinned to
+``runtime.cpu_affinity``: it may run on another core.
 """
 
 from __future__ import annotations
@@ -47,9 +54,13 @@ LOG = logging.getLogger(__name__)
 
 #: frames the queue holds before frames are dropped (about 20 s of the shipped daemon's traffic)
 QUEUE_FRAMES = 32_768
-#: longest the writer holds the GIL in one go, s; then it sleeps YIELD_S
+#: longest the writer holds the GIL in one go without kicks, s; then it sleeps YIELD_S
 SLICE_S = 100e-6
 YIELD_S = 50e-6
+#: the daemon kicks the writer every this many frames (a power of two)
+KICK_EVERY = 4
+#: more queued than this (a writer that keeps missing the slack): written in slices without waiting for kicks
+BACKLOG_FRAMES = 4096
 
 
 @dataclass(frozen=True)
@@ -92,7 +103,8 @@ class Recorder:
         *,
         queue_frames: int = QUEUE_FRAMES,
         priority: int = 0,
-        poll_s: float = 0.02,
+        poll_s: float = 0.1,
+        slack_s: float = 0.4e-3,
         clock: Callable[[], float] = time.monotonic,
     ) -> None:
         self.file = LogFile(path, max_bytes)
@@ -101,7 +113,9 @@ class Recorder:
         self.queue_frames = queue_frames
         self.priority = priority
         self.poll_s = poll_s
+        self.slack_s = slack_s
         self._clock = clock
+        self._kick_until = 0.0
         self._queue: collections.deque[can.Message] = collections.deque()
         self._enqueued = 0
         self._dropped = 0
@@ -121,6 +135,11 @@ class Recorder:
             self._enqueued += 1
         else:
             self._dropped += 1
+
+    def kick(self) -> None:
+        """Between frames, right before the loop sleeps: the writer may write for ``slack_s`` from now."""
+        self._kick_until = time.perf_counter() + self.slack_s
+        self._wake.set()
 
     # -- counters ----------------------------------------------------------
 
@@ -165,7 +184,11 @@ class Recorder:
             self._wake.wait(self.poll_s)
             self._wake.clear()
             stopping = self._stopping
-            self._drain()
+            until, self._kick_until = self._kick_until, 0.0
+            if until and not stopping and len(self._queue) < BACKLOG_FRAMES:
+                self._drain_until(until)
+            else:
+                self._drain()
             now = self._clock()
             requests = self._requests
             if requests or stopping or now - last >= self.flush_interval_s:
@@ -175,6 +198,19 @@ class Recorder:
                 for done in requests:
                     done.set()
             if stopping:
+                return
+
+    def _drain_until(self, until: float) -> None:
+        """Write what is queued until ``until`` (perf_counter), in the loop's slack after a kick."""
+        queue = self._queue
+        pop = queue.popleft
+        write = self.file.write
+        clock = time.perf_counter
+        if clock() >= until:  # woke too late for this slack: the next kick
+            return
+        while queue:
+            write(pop())
+            if clock() >= until:
                 return
 
     def _drain(self) -> None:

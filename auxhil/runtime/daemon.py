@@ -50,7 +50,7 @@ from types import FrameType
 from typing import Any, TextIO
 
 from auxhil.bus.codec import Codec, SimStatus
-from auxhil.bus.recorder import Recorder
+from auxhil.bus.recorder import KICK_EVERY, Recorder
 from auxhil.bus.txfaults import TxFaults
 from auxhil.config import Config
 from auxhil.ecu import EcuEmulator
@@ -378,6 +378,8 @@ class Daemon:
             self.loop.request_stop()
         for observer in self.observers:
             observer(tick, now)
+        if self.recorder is not None and not tick & (KICK_EVERY - 1):
+            self.recorder.kick()  # the loop sleeps next: the recorder's writer writes in the slack
 
     def _warm(self, tick: int) -> None:
         """``runtime.warmup_s`` before the deadline of ``tick``: the frame's code run ahead.

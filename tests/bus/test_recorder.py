@@ -153,3 +153,20 @@ def test_the_writer_runs_at_the_loops_priority(tmp_path: Path) -> None:
         assert os.sched_getscheduler(tid) == os.SCHED_FIFO
         assert os.sched_getparam(tid).sched_priority == 7
     assert os.sched_getscheduler(0) == os.SCHED_OTHER  # the caller's own policy is untouched
+
+
+def test_a_kick_lets_the_writer_write_in_the_slack_and_a_late_writer_waits_for_the_next(tmp_path: Path) -> None:
+    """The daemon kicks the writer right before the loop sleeps; past the slack the writer leaves the GIL alone."""
+    rec = Recorder(tmp_path / "k.log", poll_s=30.0, slack_s=0.0)  # no polling: only kicks wake the writer
+    try:
+        for msg in _frames(10):
+            rec.record(msg)
+        rec.kick()  # a slack of 0: over before the writer wakes
+        time.sleep(0.2)
+        assert len(rec._queue) == 10
+        rec.slack_s = 5.0
+        rec.kick()
+        assert _until(lambda: not rec._queue)
+    finally:
+        rec.close()
+    assert rec.frames == 10
