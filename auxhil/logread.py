@@ -299,9 +299,6 @@ class LogSource:
         if not math.isfinite(msg.timestamp):
             self._bad(f"{self.path}: {where}", ValueError(f"non-finite timestamp {msg.timestamp!r}"))
             return False
-        if msg.dlc > 8 and not msg.is_fd:  # DLC 9-15 of a classic frame (python-can's ASC reader gives 12-64)
-            self._bad(f"{self.path}: {where}", ValueError(f"a classic frame with DLC {msg.dlc} (at most 8)"))
-            return False
         self.frames += 1
         return True
 

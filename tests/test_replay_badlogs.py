@@ -126,20 +126,14 @@ def _dlc15_blf(path: Path) -> Path:
     return path
 
 
-@pytest.mark.parametrize(("make", "where", "dlc"), [(_dlc15_asc, "line 6", 64), (_dlc15_blf, "record 2", 15)])
-def test_a_classic_frame_with_a_dlc_above_8_is_refused_in_one_line_or_skipped(
-    tmp_path: Path, make: object, where: str, dlc: int
-) -> None:
-    """DLC 9-15 on a classic frame (python-can's ASC reader turns hex f into 64) is a bad record."""
-    log = make(tmp_path / ("dlc.asc" if "line" in where else "dlc.blf"))  # type: ignore[operator]
-    with pytest.raises(LogError) as err:
-        list(LogSource(log))
-    assert str(err.value) == (
-        f"{log}: {where}: expected a readable {log.suffix} record, but got a classic frame with DLC {dlc} (at most 8)"
-    )
-    src = LogSource(log, skip_bad=True)
-    assert [m.dlc for m in src] == [8, 8]
-    assert src.skipped == 1
+@pytest.mark.parametrize("make", [_dlc15_asc, _dlc15_blf])
+def test_a_classic_frame_with_a_dlc_above_8_is_read_and_then_refused_by_the_codec(tmp_path: Path, make: object) -> None:
+    """DLC 9-15 on a classic frame is in real logs (Vector's: 8 data bytes): the log is read, the codec counts it."""
+    log = make(tmp_path / ("dlc.asc" if make is _dlc15_asc else "dlc.blf"))  # type: ignore[operator]
+    assert [m.dlc > 8 for m in LogSource(log)] == [False, True, False]
+    res = replay_log(log, scenario().config)
+    assert res.frames == 3
+    assert res.counters.wrong_length == 1  # the DLC 15 frame (python-can's ASC reader makes hex f 64)
 
 
 def test_a_7_byte_blf_says_how_short_it_is(tmp_path: Path) -> None:
