@@ -104,3 +104,41 @@ def test_missing_log_and_unknown_format_are_clear(tmp_path: Path) -> None:
     odd.write_text("hello")
     with pytest.raises(LogError, match="expected a log format python-can reads"):
         replay_log(odd, scenario().config)
+
+
+def _dlc15_asc(path: Path) -> Path:
+    path.write_text(
+        "date Wed Dec 16 09:00:00.000 am 2026\nbase hex  timestamps absolute\ninternal events logged\n"
+        "Begin Triggerblock Wed Dec 16 09:00:00.000 am 2026\n"
+        "   0.001000 1  100             Rx   d 8 01 02 03 04 05 06 07 08\n"
+        "   0.002000 1  100             Rx   d f 01 02 03 04 05 06 07 08\n"
+        "   0.003000 1  100             Rx   d 8 01 02 03 04 05 06 07 08\n"
+        "End TriggerBlock\n"
+    )
+    return path
+
+
+def _dlc15_blf(path: Path) -> Path:
+    with can.BLFWriter(str(path)) as w:
+        for i, dlc in enumerate((8, 15, 8)):
+            w.on_message_received(can.Message(timestamp=1.7e9 + 0.001 * i, arbitration_id=0x100, dlc=dlc,
+                                              data=bytes(range(1, 9)), is_extended_id=False, check=False))
+    return path
+
+
+@pytest.mark.parametrize("make", [_dlc15_asc, _dlc15_blf])
+def test_a_classic_frame_with_a_dlc_above_8_is_read_and_then_refused_by_the_codec(tmp_path: Path, make: object) -> None:
+    """DLC 9-15 on a classic frame is in real logs (Vector's: 8 data bytes): the log is read, the codec counts it."""
+    log = make(tmp_path / ("dlc.asc" if make is _dlc15_asc else "dlc.blf"))  # type: ignore[operator]
+    assert [m.dlc > 8 for m in LogSource(log)] == [False, True, False]
+    res = replay_log(log, scenario().config)
+    assert res.frames == 3
+    assert res.counters.wrong_length == 1  # the DLC 15 frame (python-can's ASC reader makes hex f 64)
+
+
+def test_a_7_byte_blf_says_how_short_it_is(tmp_path: Path) -> None:
+    log = tmp_path / "seven.blf"
+    log.write_bytes(b"LOGG\x90\x00\x00")
+    with pytest.raises(LogError) as err:
+        list(LogSource(log))
+    assert str(err.value) == f"{log}: byte 7: expected a BLF file header of 144 bytes, but got a file of 7 bytes"
