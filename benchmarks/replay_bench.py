@@ -64,7 +64,8 @@ def main() -> None:
                     w.on_message_received(msg)
 
         # floor: read + decode with python-can and cantools
-        dbs = [cantools.database.load_file(str(p)) for p in codec.database_paths]
+        # (the LIN schedule's LDF is not a cantools format: its few frames count as unknown ids here)
+        dbs = [cantools.database.load_file(str(p)) for p in codec.database_paths if p.suffix.lower() != ".ldf"]
         t = time.perf_counter()
         n_frames = 0
         for msg in can.LogReader(str(log)):

@@ -60,10 +60,8 @@ class _QuadPoint(NamedTuple):
     s: float
     #: weight (the weights sum to 1), -
     weight: float
-    #: w A_p (p_l - p_cc), N
-    ql: float
-    #: w A_p (p_r - p_cc), N
-    qr: float
+    #: w A_p, so that the force of an open valve is w A_p (p_valve - p_cc), m^2
+    wa: float
     #: w A_p C, so that the force of a shut cylinder is qc (V/m)^-gamma - qcc, N (m^3/kg)^gamma
     qc: float
     #: w A_p p_cc, N
@@ -244,14 +242,24 @@ class FastMeanKernel:
         self.cyl = cyl
         #: sum over cylinders of exp(-2 j phi_i): the inertia torque's second harmonic; it is
         #: real and exactly n for n = 1, 2 and vanishes for n >= 3 equally spaced pistons
-        self._s2 = float(cyl.n) if cyl.n <= 2 else 0.0
-        self._ar = cyl.area_m2 * cyl.r
-        self._v_off_centre = cyl.vc + cyl.area_m2 * cyl.r * cyl.tan_max
-        self._mu_r = cyl.friction_coefficient * cyl.r
+        s2 = float(cyl.n) if cyl.n <= 2 else 0.0
+        ar = cyl.area_m2 * cyl.r
+        #: the bank's constants the sweep reads, one unpacking per call
+        self._bank = (
+            cyl.r, ar, cyl.vc, cyl.fixed_tdc, cyl.vc + ar * cyl.tan_max, cyl.piston_mass_kg,
+            cyl.friction_coefficient * cyl.r, cyl.phases, cyl.n, s2, cyl.p_cc,
+        )
         self._valves = (math.nan, math.nan)
         #: the specific volumes at the valve pressures, m^3/kg
         self.v_l = cyl.v_l
         self.v_r = cyl.v_r
+        #: per Gauss point: position xi in [0, 1] of the sweep, weight, w A_p, w A_p C and w A_p p_cc
+        #: (what does not depend on the valve pressures)
+        self._quad_consts = tuple(
+            (xi, wq, wq * cyl.area_m2, wq * cyl.area_m2 * cyl.C, wq * cyl.area_m2 * cyl.p_cc) for xi, wq in cyl.quad
+        )
+        #: (dtheta, constants of a mean sweep over dtheta): the last frame's, the next one's at a
+        #: steady speed (the valve pressures are not part of it: they change nearly every frame)
         self._frame_cache: tuple[float, _FrameConstants] = (math.nan, _new_tuple(_FrameConstants, (1, 0, (), 0, 0)))
         self.set_valve_pressures(cyl.p_l, cyl.p_r)
 
@@ -259,8 +267,7 @@ class FastMeanKernel:
         """Pressures the suction and discharge valves hold the cylinders to from now on, Pa.
 
         :func:`.kernel.sweep_mean` on ``dataclasses.replace(cyl, p_l=p_l, p_r=p_r)``: the
-        valve pressure losses move them off the line pressures (2 powers and the Gauss
-        points' constants, only when they change).
+        valve pressure losses move them off the line pressures (2 powers, only when they change).
         """
         if (p_l, p_r) == self._valves:
             return
@@ -272,60 +279,56 @@ class FastMeanKernel:
         omg = 1.0 - g
         #: the gas constants of :data:`_Gas` (without the per-frame V_off, k)
         self._gas = (cyl.C, -g, omg, abs(omg) > 1e-9, v_l, v_r, p_l, p_r, v_r / v_l, v_l / v_r)
-        A = cyl.area_m2
-        #: per Gauss point: position xi in [0, 1] of the sweep, weight and the weighted pressure
-        #: forces of _QuadPoint (ql, qr, qc, qcc)
-        self._quad_consts = tuple(
-            (xi, wq, wq * A * (p_l - cyl.p_cc), wq * A * (p_r - cyl.p_cc), wq * A * cyl.C, wq * A * cyl.p_cc)
-            for xi, wq in cyl.quad
-        )
-        #: (dtheta, constants of a mean sweep over dtheta): the last frame's, the next one's at a steady
-        #: speed; new pressures invalidate it (the next call derives it for its own dtheta)
-        self._frame_cache = (math.nan, self._frame_cache[1])
+        #: p_l - p_cc, p_r - p_cc: the Gauss points' pressure forces per w A_p on an open valve, Pa
+        self._dp = (p_l - cyl.p_cc, p_r - cyl.p_cc)
 
     def _frame_constants(self, dtheta: float) -> _FrameConstants:
         """What a mean sweep over ``dtheta`` needs that depends on ``dtheta`` alone (2 + 2 K libm calls)."""
         cd = cos(dtheta)
         sd = sin(dtheta)
         points = []
-        for xi, wq, ql, qr, qc, qcc in self._quad_consts:
+        for xi, wq, wa, qc, qcc in self._quad_consts:
             ang = xi * dtheta
-            points.append(_new_tuple(_QuadPoint, (ang, cos(ang), sin(ang), wq, ql, qr, qc, qcc)))
+            points.append(_new_tuple(_QuadPoint, (ang, cos(ang), sin(ang), wq, wa, qc, qcc)))
         # mean over the sweep of exp(2 j u), u in [0, dtheta]: (exp(2 j dtheta) - 1) / (2 j dtheta)
         # = (sin(2 dtheta) + j (1 - cos(2 dtheta))) / (2 dtheta) = (sin cos + j sin^2)(dtheta) / dtheta
         return _new_tuple(_FrameConstants, (cd, sd, tuple(points), sd * cd / dtheta, sd * sd / dtheta))
 
-    def _points(self, quad: tuple[_QuadPoint, ...], k: float, a: float, b: float) -> list[_Point]:
-        """The frame's Gauss points for a stroke ``k`` and inertia coefficients ``a = m_p r tan w^2``,
-        ``b = m_p r tan w'``: the volume ``v_off + cos(psi) k c - sin(psi) k s`` and the weighted inertia
-        force ``cos(psi) al + sin(psi) be`` at ``psi + ang``."""
-        return [
-            (ang, k * c, k * s, wq * (a * c + b * s), wq * (b * c - a * s), ql, qr, qc, qcc)
-            for ang, c, s, wq, ql, qr, qc, qcc in quad
-        ]
-
     def __call__(
         self, theta: float, dtheta: float, mass: tuple[float, ...], alpha: float, w: float, wdot: float
     ) -> Sweep:
-        cyl = self.cyl
+        r, ar, vc, fixed_tdc, v_off_centre, m_p, mu_r, phases, n, s2, p_cc = self._bank
         cached = self._frame_cache
         if cached[0] != dtheta:
             cached = (dtheta, self._frame_constants(dtheta))
             self._frame_cache = cached
         cd, sd, quad, e_re, e_im = cached[1]
         tan_a = math.tan(alpha)
-        rt = cyl.r * tan_a
-        k = self._ar * tan_a
-        v_off = cyl.vc + k if cyl.fixed_tdc else self._v_off_centre
-        mp_rt = cyl.piston_mass_kg * rt
-        fr = self._mu_r / cos(alpha) if w > 0.0 else 0.0
-        pts = self._points(quad, k, mp_rt * w * w, mp_rt * wdot) if fr > 0.0 else []
+        rt = r * tan_a
+        k = ar * tan_a
+        v_off = vc + k if fixed_tdc else v_off_centre
+        mp_rt = m_p * rt
+        if w > 0.0:
+            fr = mu_r / cos(alpha)
+            # the frame's Gauss points (:data:`_Point`) for the stroke k and the inertia coefficients
+            # a = m_p r tan w^2, b = m_p r tan w': the volume v_off + cos(psi) k c - sin(psi) k s and
+            # the weighted inertia force cos(psi) al + sin(psi) be at psi + ang
+            a = mp_rt * w * w
+            b = mp_rt * wdot
+            dl, dr = self._dp
+            pts = [
+                (ang, k * c, k * s, wq * (a * c + b * s), wq * (b * c - a * s), wa * dl, wa * dr, qc, qcc)
+                for ang, c, s, wq, wa, qc, qcc in quad
+            ]
+        else:
+            fr = 0.0
+            pts = []
         g: _Gas = (*self._gas, v_off, k, k * cd, k * sd)
         cross_c = PI - dtheta  # a compressing cylinder past this phase reaches the top dead centre
         cross_e = TWO_PI - dtheta  # an expanding one past this phase the bottom dead centre
         new_mass = []
         work = fric = discharged = 0.0
-        for phi, m in zip(cyl.phases, mass):
+        for phi, m in zip(phases, mass):
             psi = theta - phi
             pm = psi % TWO_PI
             if pm < PI:
@@ -341,20 +344,17 @@ class FastMeanKernel:
             work += dw
             fric += df
             discharged += dd
-        inertia = self._mean_inertia(theta, mp_rt * rt, w, wdot, e_re, e_im)
-        back = cyl.p_cc * k * (cos(theta + dtheta) - cos(theta)) if cyl.n == 1 else 0.0
+        # the inertia torque m_p r^2 tan^2(a) sum(w^2 sin psi cos psi + w' sin^2 psi) averaged in closed form
+        mp_rt2 = mp_rt * rt
+        if s2:
+            # mean over the sweep of sum exp(2 j psi_i) = s2 exp(2 j theta) (e_re + j e_im)
+            c2 = cos(2.0 * theta)
+            s2t = sin(2.0 * theta)
+            h_re = s2 * (c2 * e_re - s2t * e_im)
+            h_im = s2 * (c2 * e_im + s2t * e_re)
+            inertia = mp_rt2 * (0.5 * w * w * h_im + wdot * (0.5 * n - 0.5 * h_re))
+        else:
+            inertia = mp_rt2 * (wdot * 0.5 * n)
+        back = p_cc * k * (cos(theta + dtheta) - cos(theta)) if n == 1 else 0.0
         gas = back - work
         return _new_tuple(Sweep, (tuple(new_mass), gas / dtheta + inertia + fr * fric, discharged, gas))
-
-    def _mean_inertia(self, theta: float, mp_rt2: float, w: float, wdot: float, e_re: float, e_im: float) -> float:
-        """Inertia torque ``m_p r^2 tan^2(a) sum(w^2 sin psi cos psi + w' sin^2 psi)`` averaged in closed form."""
-        n = self.cyl.n
-        s2 = self._s2
-        if not s2:
-            return mp_rt2 * (wdot * 0.5 * n)
-        # mean over the sweep of sum exp(2 j psi_i) = s2 exp(2 j theta) (e_re + j e_im)
-        c2 = cos(2.0 * theta)
-        s2t = sin(2.0 * theta)
-        h_re = s2 * (c2 * e_re - s2t * e_im)
-        h_im = s2 * (c2 * e_im + s2t * e_re)
-        return mp_rt2 * (0.5 * w * w * h_im + wdot * (0.5 * n - 0.5 * h_re))
