@@ -10,7 +10,10 @@ the new/old ratio.  The figures:
 * ``frame_median_us``, ``frame_hot_median_us``: ``auxhil bench --no-mil``'s
   frame compute median in the real-time loop and back to back.
 
-Usage: ``.venv/bin/python benchmarks/parity.py --old /tmp/speed_old [--runs 5] [--seconds 10] [--json]``
+``--set KEY=VALUE`` applies to this tree only: with ``--old`` this very tree it gives what a
+feature costs (``--old . --set compressor.piston_clearance_m=0``: the blow-by's cost).
+
+Usage: ``.venv/bin/python benchmarks/parity.py --old /tmp/speed_old [--runs 5] [--seconds 10] [--set K=V] [--json]``
 """
 
 from __future__ import annotations
@@ -40,10 +43,11 @@ def _json(cmd: list[str], pythonpath: str | None) -> dict[str, Any]:
     return json.loads(out[out.index("{"):])
 
 
-def figures(pythonpath: str | None, seconds: float) -> dict[str, float]:
-    """One run of both jobs in one tree."""
-    replay = _json([sys.executable, str(HERE / "replay_bench.py"), "--json"], pythonpath)
-    bench = _json([sys.executable, "-m", "auxhil", "bench", "--no-mil", "--seconds", str(seconds), "--json"],
+def figures(pythonpath: str | None, seconds: float, sets: list[str]) -> dict[str, float]:
+    """One run of both jobs in one tree, with the parameter overrides ``sets``."""
+    opts = [f"--set={o}" for o in sets]
+    replay = _json([sys.executable, str(HERE / "replay_bench.py"), "--json", *opts], pythonpath)
+    bench = _json([sys.executable, "-m", "auxhil", "bench", "--no-mil", "--seconds", str(seconds), "--json", *opts],
                   pythonpath)
     return {
         "replay_s": replay["replay_s"],
@@ -56,14 +60,21 @@ def figures(pythonpath: str | None, seconds: float) -> dict[str, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--old", required=True, help="the older tree (its auxhil/ on PYTHONPATH)")
+    parser.add_argument("--new", help="the newer tree (default: the one this script's venv installs)")
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--seconds", type=float, default=10.0, help="auxhil bench --seconds (default 10)")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="parameter override for this tree only (repeatable): what a feature costs")
+    parser.add_argument("--old-set", action="append", default=[], metavar="KEY=VALUE",
+                        help="parameter override for the old tree only (repeatable)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
+    old = str(Path(args.old).resolve())
+    new = str(Path(args.new).resolve()) if args.new else None
     runs: dict[str, list[dict[str, float]]] = {"old": [], "new": []}
     for i in range(args.runs):
-        for label, path in (("old", args.old), ("new", None)):
-            runs[label].append(figures(path, args.seconds))
+        for label, path, sets in (("old", old, args.old_set), ("new", new, args.set)):
+            runs[label].append(figures(path, args.seconds, sets))
             if not args.json:
                 print(f"run {i + 1} {label}: {json.dumps(runs[label][-1])}", flush=True)
     result = {

@@ -8,7 +8,10 @@ Reports, in one run:
 * the ratio replay time / floor time, and the plant-only time (the plant
   stepped with the same inputs, no bus layer), which shows where the time goes.
 
-Usage: ``.venv/bin/python benchmarks/replay_bench.py [--seconds 60] [--format .blf] [--json]``
+``--set KEY=VALUE`` (repeatable) overrides a parameter, e.g.
+``compressor.piston_clearance_m=0`` to measure what the blow-by costs.
+
+Usage: ``.venv/bin/python benchmarks/replay_bench.py [--seconds 60] [--format .blf] [--set K=V] [--json]``
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ import can
 import cantools
 
 from auxhil.bus.codec import Codec
+from auxhil.config import parse_override
 from auxhil.ecu import EcuEmulator
 from auxhil.plant.plant import build_plant
 from auxhil.replay import replay_log
@@ -47,10 +51,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=60.0)
     parser.add_argument("--format", default=".blf")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="parameter override")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
 
-    sc = scenario_from_data(_scenario(args.seconds))
+    sc = scenario_from_data(_scenario(args.seconds), overrides=dict(parse_override(o) for o in args.set))
     config = sc.config
     plant = build_plant(config)
     codec = Codec.from_config(config, plant.output_names)
