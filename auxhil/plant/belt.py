@@ -24,11 +24,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, NamedTuple
 
 from auxhil.params import Checks
 from auxhil.plant.engine import EngineParams, crank_torque_nm, fuel_cut
 from auxhil.signals import RPM_TO_RAD_S
+
+_new_tuple = tuple.__new__
 
 
 @dataclass(frozen=True)
@@ -67,8 +69,9 @@ class BeltParams:
         return value
 
 
-@dataclass(frozen=True)
-class BeltState:
+class BeltState(NamedTuple):
+    """The belt's state (immutable; :class:`Belt` returns a new one each step)."""
+
     #: crank speed, rad/s (torque mode: the integrated state; speed mode: the filter state)
     crank_speed_rad_s: float
     #: crank acceleration from the last step, rad/s^2
@@ -135,4 +138,5 @@ class Belt:
             return BeltState(w, accel, cut)
         w_in = engine_speed_rpm * RPM_TO_RAD_S
         w_f = x.crank_speed_rad_s + self._alpha(h) * (w_in - x.crank_speed_rad_s)
-        return BeltState(w_f, (w_f - x.crank_speed_rad_s) / h)
+        # tuple.__new__: BeltState(w_f, ...) without the Python call of its generated __new__ (every step)
+        return _new_tuple(BeltState, (w_f, (w_f - x.crank_speed_rad_s) / h, False))

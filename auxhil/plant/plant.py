@@ -16,6 +16,7 @@ import logging
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from math import isfinite
 
 from auxhil.config import Config
 from auxhil.errors import ModelError
@@ -86,11 +87,11 @@ class Plant:
         self.reset()
 
     def _build_loop(self) -> None:
-        # per device, for the step loop: (device, schedule, speed ratio, torque ratio, J * ratio, torque output)
-        # (the speed ratio differs from the torque ratio only while the belt slips on that pulley)
+        # per device, for the step loop: (device, divider, substeps, schedule, speed ratio, torque ratio,
+        # J * ratio, torque output) (the speed ratio differs from the torque ratio only while the belt slips)
         self._loop = [
-            (d, sched, (1.0 - self.slip[i]) * self.belt.ratios[i], self.belt.ratios[i],
-             self.belt.inertias[i] * self.belt.ratios[i], d.torque_output)
+            (d, sched.divider, sched.substeps, sched, (1.0 - self.slip[i]) * self.belt.ratios[i],
+             self.belt.ratios[i], self.belt.inertias[i] * self.belt.ratios[i], d.torque_output)
             for i, (d, sched) in enumerate(zip(self.devices, self.schedules))
         ]
 
@@ -110,7 +111,7 @@ class Plant:
             w_crank, _ = self.belt.crank(self.belt_state, self.h, self.defaults["engine_speed_rpm"])
             if self._last_u is not None:
                 w_crank, _ = self.belt.crank(self.belt_state, self.h, self._last_u["engine_speed_rpm"])
-            self.free_shafts = FreeShafts([ratio * w_crank for (_, _, ratio, _, _, _) in self._loop])
+            self.free_shafts = FreeShafts([ratio * w_crank for (_, _, _, _, ratio, _, _, _) in self._loop])
         elif not broken:
             self.free_shafts = None
 
@@ -183,19 +184,21 @@ class Plant:
         # one input mapping for every device: models never mutate ``u``
         states = self.states
         held = self.held
-        for i, (device, sched, speed_ratio, ratio, j_ratio, torque_name) in enumerate(self._loop):
-            if tick % sched.divider == 0:
+        accel = a_crank * self._accel_gain
+        for i, (device, divider, substeps, sched, speed_ratio, ratio, j_ratio, torque_name) in enumerate(self._loop):
+            if tick % divider == 0:
                 u[SHAFT_SPEED] = speed_ratio * w_crank
-                u[SHAFT_ACCEL] = speed_ratio * a_crank * self._accel_gain
+                u[SHAFT_ACCEL] = speed_ratio * accel
                 x = states[i]
-                if sched.substeps == 1:
-                    x, y = device.step(t, h * sched.divider, x, u)
+                if substeps == 1:
+                    x, y = device.step(t, h * divider, x, u)
                 else:
                     hs = sched.step_of(h)
                     for ts in sched.substep_times(tick, h):
                         x, y = device.step(ts, hs, x, u)
-                check_state = (tick // sched.divider + i) % STATE_CHECK_TICKS == 0
-                if _finite_outputs(y) and (not check_state or is_finite_state(x)):
+                check_state = (tick // divider + i) % STATE_CHECK_TICKS == 0
+                # _finite_outputs(y) written out (a call less per device)
+                if isfinite(sum(y.values())) and (not check_state or is_finite_state(x)):
                     states[i] = x
                     held[i] = y
                 else:
@@ -233,7 +236,7 @@ class Plant:
         t = tick * h
         w_crank, a_crank = self.belt.crank(self.belt_state, h, u["engine_speed_rpm"])
         u = u.copy()
-        for i, (device, sched, ratio, _, _, _) in enumerate(self._loop):
+        for i, (device, _, _, sched, ratio, _, _, _) in enumerate(self._loop):
             if tick % sched.divider:
                 continue
             u[SHAFT_SPEED] = ratio * w_crank
@@ -252,7 +255,7 @@ class Plant:
         assert free is not None
         h = self.h
         out: dict[str, float] = {"time_s": t, "engine_speed_rpm": w_crank * RAD_S_TO_RPM}
-        for i, (device, sched, _, _, _, torque_name) in enumerate(self._loop):
+        for i, (device, _, _, sched, _, _, _, torque_name) in enumerate(self._loop):
             u[SHAFT_SPEED] = free.speeds[i]
             u[SHAFT_ACCEL] = free.accels[i]
             x = self.states[i]
