@@ -238,19 +238,22 @@ def replay_log(
         channel = pending.channel  # the simulator's frames go on the bus of the log's first frame
         tick = 0
         feed = codec.feed
+        inputs = codec.inputs
+        step = plant.step
         last_in = t0
         while pending is not None:
             limit = t0 + (tick + TICK_SLACK_FRAMES) * h
             while pending is not None and pending.timestamp <= limit:
-                last_in = max(last_in, pending.timestamp)
-                feed(pending, pending.timestamp - t0, role_of(pending))
+                ts = pending.timestamp
+                last_in = max(last_in, ts)
+                feed(pending, ts - t0, role_of(pending))
                 if on_frame is not None:
-                    on_frame(pending, pending.timestamp - t0)
+                    on_frame(pending, ts - t0)
                 if writer is not None and include_inputs:
                     writer.write(pending)
                 pending = next(it, None)
             t = tick * h
-            y = plant.step(codec.inputs(t))
+            y = step(inputs(t))
             if writer is not None:
                 # stamped at the tick, or at the slack-late input frame just written (time order);
                 # sent by the simulator (Tx) on the channel of the log's bus
@@ -297,12 +300,17 @@ def _role_lookup(codec: Codec, channel_roles: Mapping[str, str]) -> Callable[[ca
         for f in codec.receive_filters(codec.lin.role):
             by_key.setdefault(frame_key(int(f["can_id"]), bool(f["extended"])), codec.lin.role)
     roles = dict(channel_roles)
+    if not roles:  # the common case, once per frame: frame_key written out
+
+        def role_by_id(msg: can.Message) -> str:
+            return by_key.get((msg.arbitration_id << 1) | (1 if msg.is_extended_id else 0), "main")
+
+        return role_by_id
 
     def role_of(msg: can.Message) -> str:
-        if roles:
-            r = lookup_channel(roles, msg.channel)
-            if r is not None:
-                return r
+        r = lookup_channel(roles, msg.channel)
+        if r is not None:
+            return r
         return by_key.get(frame_key(msg.arbitration_id, msg.is_extended_id), "main")
 
     return role_of

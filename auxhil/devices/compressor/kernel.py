@@ -66,6 +66,22 @@ class Cylinders:
         object.__setattr__(self, "v_l", (self.C / self.p_l) ** (1.0 / self.gamma))
         object.__setattr__(self, "v_r", (self.C / self.p_r) ** (1.0 / self.gamma))
 
+    def at_valves(self, p_l: float, p_r: float) -> Cylinders:
+        """This bank with its valves at ``p_l``, ``p_r``: ``dataclasses.replace(self, p_l=p_l, p_r=p_r)``.
+
+        Written out (the fields copied, the two specific volumes derived as in ``__post_init__``):
+        the mil step needs a bank at new valve pressures nearly every 20 us step, and
+        ``dataclasses.replace`` costs about as much as the rest of the compressor's step.
+        """
+        new = object.__new__(Cylinders)
+        fields = new.__dict__
+        fields.update(self.__dict__)
+        fields["p_l"] = p_l
+        fields["p_r"] = p_r
+        fields["v_l"] = (self.C / p_l) ** (1.0 / self.gamma)
+        fields["v_r"] = (self.C / p_r) ** (1.0 / self.gamma)
+        return new
+
     def stroke_volume(self, tan_a: float) -> tuple[float, float]:
         """``(V_off, k)`` of ``V_i = V_off + k cos(psi_i)`` at a swash angle of tangent ``tan_a``, m^3."""
         k = self.area_m2 * self.r * tan_a

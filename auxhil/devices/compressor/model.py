@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import bisect
-import dataclasses
 import math
 from collections.abc import Mapping
 from typing import ClassVar, NamedTuple
@@ -93,6 +92,7 @@ class Compressor(DeviceModel):
             quad=tuple(zip((0.5 * (xg + 1.0)).tolist(), (0.5 * wg).tolist())),
         )
         self._fast = FastMeanKernel(self.cylinders)
+        self._hil = fidelity == "hil"
         #: valve losses and blow-by (:mod:`.leakage`)
         self.losses = build_losses(
             zeta=p.valve_loss_coefficient, suction_port_m2=p.suction_port_area_m2,
@@ -185,17 +185,11 @@ class Compressor(DeviceModel):
         w_t = _technical_work(self.C, self.gamma, p_l, p_r)
         return self.n * self.delivered_mass_kg(alpha, shaft_speed) * w_t / TWO_PI
 
-    def _set_valves(self, p_l: float, p_r: float) -> None:
-        """Run the kernels at new valve pressures from now on (both kernels alike)."""
-        fast = self._fast
-        fast.set_valve_pressures(p_l, p_r)
-        self._valves = (p_l, p_r, None, fast.v_l, fast.v_r)
-
     def _bank(self) -> Cylinders:
         """The readable kernel's bank at the present valve pressures (a copy of the ideal one)."""
         p_l, p_r, bank, v_l, v_r = self._valves
         if bank is None:
-            bank = dataclasses.replace(self.cylinders, p_l=p_l, p_r=p_r)
+            bank = self.cylinders.at_valves(p_l, p_r)
             self._valves = (p_l, p_r, bank, v_l, v_r)
         return bank
 
@@ -321,7 +315,7 @@ class Compressor(DeviceModel):
         w_s = w_p if locked else w_shaft
         wdot = a_p if locked else 0.0
         dtheta = w_s * h
-        hil = self.fidelity == "hil"
+        hil = self._hil
         tan_a = math.tan(alpha)
         # valve_pressures written out (a call less per frame)
         q = tan_a * w_s
@@ -330,9 +324,10 @@ class Compressor(DeviceModel):
         p_le = self.p_l - (drop if drop < self._drop_cap else self._drop_cap)
         p_re = self.p_r + self._discharge_k * q
         valves = self._valves
-        if p_le != valves[0] or p_re != valves[1]:
-            self._set_valves(p_le, p_re)
-            valves = self._valves
+        if p_le != valves[0] or p_re != valves[1]:  # both kernels at the new valve pressures (nearly every frame)
+            fast = self._fast
+            fast.set_valve_pressures(p_le, p_re)
+            valves = self._valves = (p_le, p_re, None, fast.v_l, fast.v_r)
         if hil and 1e-12 < dtheta <= MAX_SWEEP_RAD:  # the real-time frame: one pass of the written-out kernel
             mass, t_load, discharged, indicated = self._fast(theta, dtheta, mass, alpha, w_s, wdot)
         else:
