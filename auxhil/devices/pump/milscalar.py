@@ -70,32 +70,46 @@ class ScalarSeals:
 
     def substeps(self, theta: float, dtheta: float, n_sub: int, hs: float, pressures: Sequence[float],
                  discharge_pa: float) -> tuple[float, list[float]]:
-        """``n_sub`` seal substeps from rotor angle ``theta``: the new angle (not wrapped) and pressures."""
+        """``n_sub`` seal substeps from rotor angle ``theta``: the new angle (not wrapped) and pressures.
+
+        :meth:`volume` and the two port lookups (:func:`_interp` on the one port table, so one
+        bisection for both) are written out: 30 calls per 20 us step fewer.
+        """
         offsets = self.offsets
         beta = self.beta
         intake = self.intake
         cav = self.cavitation
         px, pin, pout = self.port_x, self.port_in, self.port_out
-        volume = self.volume
+        x_lo, x_hi = px[0], px[-1]
+        vol_k, dn, sin_dn = self.vol_k, self.dn, self.sin_dn
+        log, fmod, cos, sqrt, copysign = math.log, math.fmod, math.cos, math.sqrt, math.copysign
         p = list(pressures)
-        v = [volume(theta + o) for o in offsets]
+        v = [vol_k * (dn - sin_dn * cos(2.0 * (theta + o) + dn)) for o in offsets]
         for _ in range(n_sub):
             theta_new = theta + dtheta
             for i, o in enumerate(offsets):
                 t_old = theta + o
                 t_new = theta_new + o
                 v_old = v[i]
-                v_new = volume(t_new)
-                p_star = p[i] - beta * math.log(v_new / v_old)
-                a = math.fmod(0.5 * (t_old + t_new), PI)
-                g_in = _interp(a, px, pin)
-                g_out = _interp(a, px, pout)
+                v_new = vol_k * (dn - sin_dn * cos(2.0 * t_new + dn))  # volume(t_new)
+                p_star = p[i] - beta * log(v_new / v_old)
+                a = fmod(0.5 * (t_old + t_new), PI)
+                if a <= x_lo:
+                    g_in, g_out = pin[0], pout[0]
+                elif a >= x_hi:
+                    g_in, g_out = pin[-1], pout[-1]
+                else:
+                    j = bisect_right(px, a) - 1
+                    x0 = px[j]
+                    dx = px[j + 1] - x0
+                    g_in = pin[j] + (pin[j + 1] - pin[j]) * (a - x0) / dx
+                    g_out = pout[j] + (pout[j + 1] - pout[j]) * (a - x0) / dx
                 p_b = intake if g_in >= g_out else discharge_pa
                 g = (beta * hs / (0.5 * (v_old + v_new))) * (g_in + g_out)
                 d = p_b - p_star
                 ad = abs(d)
-                z = 2.0 * ad / (g + math.sqrt(g * g + 4.0 * ad) + 1e-300)
-                out = p_b - math.copysign(z * z, d) if d != 0.0 else p_b
+                z = 2.0 * ad / (g + sqrt(g * g + 4.0 * ad) + 1e-300)
+                out = p_b - copysign(z * z, d) if d != 0.0 else p_b
                 p[i] = cav if out < cav else out  # np.maximum: a NaN stays NaN (the plant guard sees it)
                 v[i] = v_new
             theta = theta_new
