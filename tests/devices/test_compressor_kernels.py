@@ -2,9 +2,11 @@
 
 The readable :func:`auxhil.devices.compressor.kernel.sweep_mean` is the model;
 :class:`auxhil.devices.compressor.fast.FastMeanKernel` is its written-out copy
-for the real-time frame.  Both are compared on the masses after the sweep, the
-mean torque and the discharged mass, for any angle, sweep, stroke, speed and
-acceleration, from settled and from arbitrary trapped masses, for each pivot,
+for the real-time frame, :func:`auxhil.devices.compressor.fast.sweep_instant`
+that of :func:`~auxhil.devices.compressor.kernel.sweep_instant` for the mil step.
+Each pair is compared on the masses after the sweep, the torque and the discharged
+mass, for any angle, sweep, stroke, speed and acceleration, from settled and from
+arbitrary trapped masses, for each pivot,
 piston count and with and without friction.
 """
 
@@ -18,8 +20,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from auxhil.devices.compressor import fast as fast_kernels
 from auxhil.devices.compressor.fast import FastMeanKernel
-from auxhil.devices.compressor.kernel import MAX_SWEEP_RAD, sweep_mean
+from auxhil.devices.compressor.kernel import MAX_SWEEP_RAD, sweep_instant, sweep_mean
 
 from .compressor_helpers import inputs, model
 
@@ -119,3 +122,50 @@ def test_fast_equals_readable_at_valve_pressures_off_the_lines(name: str, dtheta
                 np.testing.assert_allclose(got.torque_nm, ref.torque_nm, rtol=RTOL, atol=floor_nm)
                 np.testing.assert_allclose(got.discharged_kg, ref.discharged_kg, rtol=RTOL, atol=floor_kg)
                 np.testing.assert_allclose(got.indicated_j, ref.indicated_j, rtol=RTOL, atol=floor_nm * dtheta)
+
+
+def _compare_instant(name: str, theta: float, dtheta: float, stroke: float, w: float, wdot: float, scale: float,
+                     valves: tuple[float, float] = (1.0, 1.0)) -> None:
+    c = VARIANTS[name]
+    bank = c.cylinders.at_valves(valves[0] * c.p_l, valves[1] * c.p_r)
+    assert bank == dataclasses.replace(c.cylinders, p_l=valves[0] * c.p_l, p_r=valves[1] * c.p_r)
+    x = c.running_state(stroke, w)
+    mass = tuple(m * (1.0 + scale * math.sin(3.0 * i + 1.0)) for i, m in enumerate(x.mass_kg))
+    ref = sweep_instant(bank, theta, dtheta, mass, x.alpha_rad, w, wdot)
+    got = fast_kernels.sweep_instant(bank, theta, dtheta, mass, x.alpha_rad, w, wdot)
+    # the same operations in the same order: equal to the last bit, asserted with the standard's rtol
+    np.testing.assert_allclose(got.mass_kg, ref.mass_kg, rtol=RTOL, atol=0.0)
+    np.testing.assert_allclose(
+        [got.torque_nm, got.discharged_kg, got.indicated_j],
+        [ref.torque_nm, ref.discharged_kg, ref.indicated_j], rtol=RTOL, atol=0.0,
+    )
+
+
+@pytest.mark.parametrize("name", sorted(VARIANTS))
+@pytest.mark.parametrize("stroke", [0.0, 0.4, 1.0])
+@pytest.mark.parametrize("dtheta", [0.0, 1e-4, 0.0063, 0.5, 3.0])
+def test_written_out_instant_sweep_equals_readable_on_a_grid(name: str, stroke: float, dtheta: float) -> None:
+    for theta in np.linspace(0.0, 2.0 * math.pi, 13, endpoint=False):
+        for w, wdot in ((0.0, 0.0), (80.0, 0.0), (400.0, 3000.0), (900.0, -5000.0)):
+            for scale in (0.0, 0.3, -0.6):
+                _compare_instant(name, float(theta), dtheta, stroke, w, wdot, scale)
+                _compare_instant(name, float(theta), dtheta, stroke, w, wdot, scale, valves=(0.8, 1.08))
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    name=st.sampled_from(sorted(VARIANTS)),
+    theta=st.floats(0.0, 2.0 * math.pi, exclude_max=True),
+    dtheta=st.floats(0.0, 3.1),
+    stroke=st.floats(0.0, 1.0),
+    w=st.floats(0.0, 1000.0),
+    wdot=st.floats(-1e4, 1e4),
+    scale=st.floats(-0.9, 2.0),
+    suction=st.floats(0.5, 1.0),
+    discharge=st.floats(1.0, 1.3),
+)
+def test_written_out_instant_sweep_equals_readable_anywhere(
+    name: str, theta: float, dtheta: float, stroke: float, w: float, wdot: float, scale: float,
+    suction: float, discharge: float,
+) -> None:
+    _compare_instant(name, theta, dtheta, stroke, w, wdot, scale, valves=(suction, discharge))

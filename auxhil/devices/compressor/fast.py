@@ -358,3 +358,93 @@ class FastMeanKernel:
         back = p_cc * k * (cos(theta + dtheta) - cos(theta)) if n == 1 else 0.0
         gas = back - work
         return _new_tuple(Sweep, (tuple(new_mass), gas / dtheta + inertia + fr * fric, discharged, gas))
+
+
+def _stretch(g: _Gas, m: float, va: float, vb: float, compressing: bool) -> tuple[float, float, float]:
+    """:func:`.kernel.stretch` with :func:`.kernel.polytrope_work` written out: (mass after, int p dV, discharged)."""
+    C, ng, omg, polytropic, v_l, v_r, p_l, p_r = g[:8]
+    if compressing:
+        v_open = m * v_r  # the discharge valve opens at this volume
+        if vb >= v_open:
+            ve = vb
+            m_end = m
+            valve = gone = 0.0
+        else:
+            ve = va if va < v_open else v_open  # min(v_open, va)
+            m_end = vb / v_r
+            valve = p_r * (vb - ve)
+            gone = m - m_end
+    else:
+        v_open = m * v_l  # the suction valve opens at this volume
+        if vb <= v_open:
+            ve = vb
+            m_end = m
+            valve = gone = 0.0
+        else:
+            ve = va if va > v_open else v_open  # max(v_open, va)
+            m_end = vb / v_l
+            valve = p_l * (vb - ve)
+            gone = 0.0
+    if ve == va:
+        return m_end, 0.0 + valve, gone
+    x = log(ve / va)
+    work = C * (va / m) ** ng * va * (expm1(omg * x) / omg if polytropic else x)
+    return m_end, work + valve, gone
+
+
+def sweep_instant(
+    cyl: Cylinders, theta: float, dtheta: float, mass: tuple[float, ...], alpha: float, w: float, wdot: float
+) -> Sweep:
+    """:func:`.kernel.sweep_instant` (the mil step's sweep) written out, operation for operation.
+
+    Why it exists: the mil compressor steps every 20 us; the readable kernel's ten small calls per
+    piston (valve limits, pressure, axial force, dead centre, stretches, polytropes and the
+    NamedTuples between them) made it 42 % of the mil plant's step (cProfile, 10 000 steps).  Here
+    one call per stretch remains.  The same expressions in the same order: equal to the readable
+    kernel to the last bit (``tests/devices/test_compressor_kernels.py``, rtol 1e-12 asserted).
+    """
+    C, gamma, v_l, v_r, p_l, p_r, p_cc = cyl.C, cyl.gamma, cyl.v_l, cyl.v_r, cyl.p_l, cyl.p_r, cyl.p_cc
+    omg = 1.0 - gamma
+    g: _Gas = (C, -gamma, omg, abs(omg) > 1e-9, v_l, v_r, p_l, p_r, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    tan_a = math.tan(alpha)
+    rt = cyl.r * tan_a
+    k = cyl.area_m2 * cyl.r * tan_a
+    v_off = cyl.vc + k if cyl.fixed_tdc else cyl.vc + cyl.area_m2 * cyl.r * cyl.tan_max  # stroke_volume
+    fr = cyl.friction_coefficient * cyl.r / cos(alpha) if w > 0.0 else 0.0  # friction_factor
+    area, mp_rt, ng = cyl.area_m2, cyl.piston_mass_kg * rt, -gamma
+    new_mass = []
+    torque = fric = discharged = indicated = 0.0
+    for phi, m in zip(cyl.phases, mass):
+        psi = theta - phi
+        ca = cos(psi)
+        sa = sin(psi)
+        va = v_off + k * ca
+        lo = va / v_l
+        hi = va / v_r
+        m = lo if lo > m else m  # on_valve_limits: min(max(m, lo), hi), NaN as the builtins
+        m = hi if hi < m else m
+        p = C * (va / m) ** ng  # pressure
+        p = p_l if p_l > p else p
+        p = p_r if p_r < p else p
+        q = area * (p - p_cc) + mp_rt * (w * w * ca + wdot * sa)  # axial_force
+        torque += q * rt * sa
+        fric += abs(q)
+        if dtheta == 0.0:  # a shaft at rest moves no gas: the trapped mass stays where the valves hold it
+            new_mass.append(m)
+            continue
+        cb = cos(psi + dtheta)
+        vb = v_off + k * cb
+        pm = psi % TWO_PI  # dead_centre_ahead
+        compressing = pm < PI
+        if dtheta <= (PI - pm if compressing else TWO_PI - pm):
+            m2, work, gone = _stretch(g, m, va, vb, compressing)
+        else:
+            vx = v_off - k if compressing else v_off + k
+            m1, w1, d1 = _stretch(g, m, va, vx, compressing)
+            m2, w2, d2 = _stretch(g, m1, vx, vb, not compressing)
+            work = w1 + w2
+            gone = d1 + d2
+        new_mass.append(m2)
+        discharged += gone
+        indicated += p_cc * k * (cb - ca) - work
+    return _new_tuple(Sweep, (tuple(new_mass), torque + fr * fric, discharged, indicated))

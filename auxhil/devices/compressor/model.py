@@ -10,7 +10,7 @@ from typing import ClassVar, NamedTuple
 import numpy as np
 
 from auxhil.devices.compressor.capacity import enthalpy_rise_j_kg
-from auxhil.devices.compressor.fast import FastMeanKernel
+from auxhil.devices.compressor.fast import FastMeanKernel, sweep_instant
 from auxhil.devices.compressor.kernel import MAX_SWEEP_RAD, PI, TWO_PI, Cylinders, Sweep, sweep
 from auxhil.devices.compressor.leakage import MAX_SUCTION_DROP, build_losses, leak, leak_exact, valve_pressures
 from auxhil.devices.compressor.params import CompressorParams
@@ -282,6 +282,16 @@ class Compressor(DeviceModel):
         """The cylinders over ``dtheta`` (:func:`.kernel.sweep`): masses after, torque, mass discharged."""
         return sweep(self.cylinders, theta, dtheta, mass, alpha, w, wdot, average)
 
+    def _other_sweep(
+        self, theta: float, dtheta: float, mass: tuple[float, ...], alpha: float, w: float, wdot: float
+    ) -> Sweep:
+        """The sweep of a step that is not a hil frame's single pass: the mil step's instantaneous
+        torque (:func:`.fast.sweep_instant`, the readable kernel's written-out copy), else the
+        readable :func:`.kernel.sweep` (a shaft at rest, or a sweep longer than one pass)."""
+        if self._hil:
+            return sweep(self._bank(), theta, dtheta, mass, alpha, w, wdot, True)
+        return sweep_instant(self._bank(), theta, dtheta, mass, alpha, w, wdot)
+
     # -- control -----------------------------------------------------------
 
     def _decay(self, h: float) -> float:
@@ -331,7 +341,7 @@ class Compressor(DeviceModel):
         if hil and 1e-12 < dtheta <= MAX_SWEEP_RAD:  # the real-time frame: one pass of the written-out kernel
             mass, t_load, discharged, indicated = self._fast(theta, dtheta, mass, alpha, w_s, wdot)
         else:
-            mass, t_load, discharged, indicated = sweep(self._bank(), theta, dtheta, mass, alpha, w_s, wdot, hil)
+            mass, t_load, discharged, indicated = self._other_sweep(theta, dtheta, mass, alpha, w_s, wdot)
         k = self._ar * tan_a
         v_off = self._vc + k if self._fixed_tdc else self._v_off_centre  # stroke_volume(tan_a)
         theta_next = (theta + dtheta) % TWO_PI
