@@ -7,12 +7,14 @@ system of the process: the figure that holds on a shared machine) and wall
 seconds, the factor faster than real time, and the plot's share (with-plot
 minus no-plot, so it includes importing matplotlib).
 
-Usage: ``.venv/bin/python benchmarks/simulate_bench.py [--old /tmp/speed_old] [--runs 5] [--fidelity hil]``
+Usage: ``.venv/bin/python benchmarks/simulate_bench.py [--old /tmp/speed_old] [--runs 5] [--fidelity hil]
+[--seconds 60] [--no-plot-only] [--json]``
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import statistics
 import subprocess
@@ -24,7 +26,7 @@ from pathlib import Path
 import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from replay_parts import scenario  # the benchmarks' shared drive
+from replay_bench import _scenario as scenario  # the benchmarks' shared drive
 
 
 def _once(argv: list[str], pythonpath: str | None, cwd: str) -> tuple[float, float]:
@@ -49,26 +51,41 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--seconds", type=float, default=60.0)
     parser.add_argument("--fidelity", default="hil", choices=("hil", "mil"))
+    parser.add_argument("--no-plot-only", action="store_true", help="only the --no-plot runs (the mil figure)")
+    parser.add_argument("--json", action="store_true", help="print the medians as one JSON object")
     args = parser.parse_args()
+    variants = [("no-plot", ["--no-plot"])] if args.no_plot_only else [("plot", []), ("no-plot", ["--no-plot"])]
     trees = [("new", None)] + ([("old", args.old)] if args.old else [])
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "drive.yaml"
         path.write_text(yaml.safe_dump({**scenario(args.seconds), "fidelity": args.fidelity}), encoding="utf-8")
         samples: dict[tuple[str, str], list[tuple[float, float]]] = {}
         for _ in range(args.runs):
-            for variant, extra in (("plot", []), ("no-plot", ["--no-plot"])):
+            for variant, extra in variants:
                 for tree, pp in trees:
                     argv = ["simulate", str(path), "--out", str(Path(tmp) / f"{tree}-{variant}"), *extra]
                     samples.setdefault((tree, variant), []).append(_once(argv, pp, tmp))
-    print(f"{args.seconds:g} s {args.fidelity} simulate: median of {args.runs}")
-    print(f"{'tree':>4} {'variant':>8} {'CPU s':>7} {'wall s':>7} {'x real time (CPU)':>18}")
+    result: dict[str, dict[str, float]] = {}
     for (tree, variant), rows in samples.items():
         cpu = statistics.median(r[0] for r in rows)
-        wall = statistics.median(r[1] for r in rows)
-        print(f"{tree:>4} {variant:>8} {cpu:7.3f} {wall:7.3f} {args.seconds / cpu:18.1f}")
-    for tree, _ in trees:
-        plot = statistics.median(a[0] - b[0] for a, b in zip(samples[(tree, "plot")], samples[(tree, "no-plot")]))
-        print(f"{tree:>4} plot (with - without): {plot:.3f} s CPU")
+        result[f"{tree} {variant}"] = {"cpu_s": cpu, "wall_s": statistics.median(r[1] for r in rows),
+                                       "x_real_time_cpu": args.seconds / cpu}
+    if not args.no_plot_only:
+        for tree, _ in trees:
+            result[f"{tree} plot"] = {"cpu_s": statistics.median(
+                a[0] - b[0] for a, b in zip(samples[(tree, "plot")], samples[(tree, "no-plot")]))}
+    if args.json:
+        print(json.dumps({**result, "load_average": os.getloadavg()}, indent=2))
+        return
+    print(f"{args.seconds:g} s {args.fidelity} simulate: median of {args.runs}")
+    print(f"{'tree':>4} {'variant':>8} {'CPU s':>7} {'wall s':>7} {'x real time (CPU)':>18}")
+    for key, fig in result.items():
+        tree, variant = key.split(" ", 1)
+        if variant == "plot":
+            print(f"{tree:>4} plot (with - without): {fig['cpu_s']:.3f} s CPU")
+        else:
+            print(f"{tree:>4} {variant:>8} {fig['cpu_s']:7.3f} {fig['wall_s']:7.3f} {fig['x_real_time_cpu']:18.1f}")
+    print("load average: " + " ".join(f"{v:.2f}" for v in os.getloadavg()))
 
 
 if __name__ == "__main__":

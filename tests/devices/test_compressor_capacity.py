@@ -2,12 +2,18 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 from CoolProp.CoolProp import PropsSI
 
 from auxhil.devices.compressor.capacity import (
     FALLBACK,
+    STORE_NAME,
     enthalpy_rise_j_kg,
     fallback_enthalpy_rise,
     saturation_temperature_k,
@@ -35,3 +41,28 @@ def test_the_saturation_line_passes_through_its_two_points(name: str) -> None:
 def test_a_refrigerant_without_constants_is_refused_in_one_line() -> None:
     with pytest.raises(ConfigError, match=r"compressor\.refrigerant: expected a refrigerant with fallback"):
         fallback_enthalpy_rise("R744", 3.5e6, 9.0e6)
+
+
+_CHILD = (
+    "import sys\n"
+    "from auxhil.devices.compressor.capacity import enthalpy_rise_j_kg\n"
+    "dh = enthalpy_rise_j_kg('R134a', 3.0e5, 1.7e6)\n"
+    "print('CoolProp' in sys.modules, repr(dh))\n"
+)
+
+
+def _child(cache: Path) -> tuple[bool, float]:
+    env = {**os.environ, "AUXHIL_CACHE_DIR": str(cache)}
+    out = subprocess.run([sys.executable, "-c", _CHILD], env=env, capture_output=True, text=True, check=True)
+    imported, value = out.stdout.split()
+    return imported == "True", float(value)
+
+
+def test_coolprop_is_imported_once_then_its_value_comes_from_the_store(tmp_path: Path) -> None:
+    exact = PropsSI("H", "P", 3.0e5, "Q", 1, "R134a") - PropsSI("H", "P", 1.7e6, "Q", 0, "R134a")
+    first = _child(tmp_path)
+    second = _child(tmp_path)
+    assert first == (True, exact)  # CoolProp asked, the value stored
+    assert second == (False, exact)  # the same value to the last bit, CoolProp never imported
+    (tmp_path / STORE_NAME).write_text("{not json", encoding="utf-8")
+    assert _child(tmp_path) == (True, exact)  # a damaged store: CoolProp asked again

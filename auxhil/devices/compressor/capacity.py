@@ -20,14 +20,34 @@ equations of state: R134a Tillner-Roth and Baehr 1994, R1234yf Richter et al.
 2011).  Up to 17 bar condensing the fallback is within 6 % of CoolProp
 (3.4 % for R134a, 4.3 % for R1234yf at 3 / 17 bar), at 20 bar 6-8 % above it:
 the two-point saturation line runs a few kelvin low at condenser pressures.
+
+Importing CoolProp costs about 2.5 s of CPU and 70 MB, more than the rest of
+a start-up: its ``dh`` is therefore stored on disk between processes, in
+``coolprop-dh.json`` under ``$AUXHIL_CACHE_DIR`` (default ``~/.cache/auxhil``,
+as the alternator's bridge map), keyed by the fluid, the two pressures (as
+``repr``, which round-trips exactly) and the installed CoolProp (found
+without importing it: its path and modification time).  A process imports
+CoolProp only for a value not stored yet; a store that cannot be read or
+written only means CoolProp is asked as before.
 """
 
 from __future__ import annotations
 
+import importlib.util
+import json
+import logging
 import math
+import os
+import sys
+import tempfile
+from pathlib import Path
 from typing import NamedTuple
 
 from auxhil.errors import ConfigError
+
+LOG = logging.getLogger(__name__)
+#: the stored CoolProp values, in the cache folder
+STORE_NAME = "coolprop-dh.json"
 
 
 class LatentHeat(NamedTuple):
@@ -77,7 +97,25 @@ def fallback_enthalpy_rise(name: str, p_l: float, p_r: float) -> float:
 
 
 def coolprop_enthalpy_rise(name: str, p_l: float, p_r: float) -> float | None:
-    """``h_vapour(p_l) - h_liquid(p_r)`` from CoolProp, J/kg; ``None`` without the extra or for an unknown fluid."""
+    """``h_vapour(p_l) - h_liquid(p_r)`` from CoolProp, J/kg; ``None`` without the extra or for an unknown fluid.
+
+    Read from the store when an earlier process asked the same installed CoolProp (module doc).
+    """
+    installed = _coolprop_install()
+    if installed is None:
+        return None
+    key = f"{name}|{p_l!r}|{p_r!r}|{installed}"
+    path = _cache_dir() / STORE_NAME
+    stored = _read_store(path)
+    if key in stored:
+        return stored[key]
+    dh = _ask_coolprop(name, p_l, p_r)
+    if dh is not None:
+        _write_store(path, {**stored, key: dh})
+    return dh
+
+
+def _ask_coolprop(name: str, p_l: float, p_r: float) -> float | None:
     try:
         from CoolProp.CoolProp import PropsSI  # noqa: PLC0415  (optional extra)
     except ImportError:
@@ -86,6 +124,51 @@ def coolprop_enthalpy_rise(name: str, p_l: float, p_r: float) -> float | None:
         return float(PropsSI("H", "P", p_l, "Q", 1, name) - PropsSI("H", "P", p_r, "Q", 0, name))
     except ValueError:
         return None
+
+
+def _coolprop_install() -> str | None:
+    """Which CoolProp is installed, without importing it: ``"path@mtime"``; None = none importable."""
+    if "CoolProp" in sys.modules and sys.modules["CoolProp"] is None:  # made unimportable on purpose
+        return None
+    try:
+        spec = importlib.util.find_spec("CoolProp")
+    except (ImportError, ValueError):
+        return None
+    if spec is None or spec.origin is None:
+        return None
+    try:
+        return f"{spec.origin}@{os.stat(spec.origin).st_mtime_ns}"
+    except OSError:
+        return None
+
+
+def _cache_dir() -> Path:
+    explicit = os.environ.get("AUXHIL_CACHE_DIR")
+    if explicit:
+        return Path(explicit)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "auxhil"
+
+
+def _read_store(path: Path) -> dict[str, float]:
+    try:
+        raw = json.loads(path.read_text(encoding="utf-8"))
+        return {str(k): float(v) for k, v in raw.items()}
+    except (OSError, ValueError, AttributeError, TypeError) as err:
+        if not isinstance(err, FileNotFoundError):
+            LOG.debug("%s: not a store of CoolProp values (%s)", path, err)
+        return {}
+
+
+def _write_store(path: Path, values: dict[str, float]) -> None:
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            json.dump(values, fh, indent=0, sort_keys=True)
+        os.replace(tmp, path)
+    except OSError as err:
+        LOG.debug("%s: cannot store CoolProp values (%s)", path, err)
 
 
 def enthalpy_rise_j_kg(name: str, p_l: float, p_r: float) -> float:
