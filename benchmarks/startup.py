@@ -12,7 +12,8 @@ shared machine.
 
 ``--old DIR`` runs the same jobs with ``PYTHONPATH=DIR`` (an older tree, e.g. ``git archive`` of main)
 interleaved with the current one, ``--runs`` times each; medians are printed.  ``--hide-extras`` runs every
-process with asammdf made unimportable, as in the default install without the mf4 extra.
+process with asammdf and CoolProp made unimportable, as in the default install (no mf4 or refrigerant extra).
+``--json`` prints the medians as one JSON object.
 
 Usage: ``.venv/bin/python benchmarks/startup.py [--old /tmp/speed_old] [--runs 5] [--hide-extras]``
 """
@@ -20,6 +21,7 @@ Usage: ``.venv/bin/python benchmarks/startup.py [--old /tmp/speed_old] [--runs 5
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import statistics
 import subprocess
@@ -31,10 +33,11 @@ from pathlib import Path
 import can
 
 RUN_S = 0.2
-#: the wrapper every process runs: optionally hides asammdf, then reports which extras got imported
+#: the wrapper every process runs: optionally hides asammdf and CoolProp (the mf4 and refrigerant extras),
+#: then reports which extras got imported
 WRAPPER = (
     "import sys, runpy\n"
-    "if {hide!r}: sys.modules['asammdf'] = None\n"
+    "if {hide!r}: sys.modules['asammdf'] = sys.modules['CoolProp'] = None\n"
     "sys.argv = ['auxhil'] + sys.argv[1:]\n"
     "try:\n"
     "    runpy.run_module('auxhil', run_name='__main__')\n"
@@ -90,6 +93,7 @@ def main() -> None:
     parser.add_argument("--old", help="an older tree to compare with (PYTHONPATH)")
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--hide-extras", action="store_true")
+    parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     trees = [("new", None)] + ([("old", args.old)] if args.old else [])
     with tempfile.TemporaryDirectory() as tmp:
@@ -101,10 +105,19 @@ def main() -> None:
                     wall, cpu, rss, extras = _once(argv, path, args.hide_extras, Path(tmp))
                     # the daemon's --duration is wall time; of CPU it takes what its frames cost
                     samples.setdefault((name, tree), []).append((wall - fixed, cpu, rss, extras))
-    print(f"{'command':>9} {'tree':>4} {'wall s':>7} {'CPU s':>6} {'peak RSS MB':>11}  extras imported")
+    result = {}
     for (name, tree), rows in samples.items():
         wall, cpu, rss = (statistics.median(r[k] for r in rows) for k in range(3))
-        print(f"{name:>9} {tree:>4} {wall:7.3f} {cpu:6.3f} {rss:11.1f}  {rows[-1][3] or '-'}")
+        result[f"{name} {tree}"] = {"wall_s": wall, "cpu_s": cpu, "rss_mb": rss, "extras": rows[-1][3]}
+    if args.json:
+        print(json.dumps({**result, "load_average": os.getloadavg()}, indent=2))
+        return
+    print(f"{'command':>9} {'tree':>4} {'wall s':>7} {'CPU s':>6} {'peak RSS MB':>11}  extras imported (last run)")
+    for key, fig in result.items():
+        name, tree = key.split()
+        extras = fig["extras"] or "-"
+        print(f"{name:>9} {tree:>4} {fig['wall_s']:7.3f} {fig['cpu_s']:6.3f} {fig['rss_mb']:11.1f}  {extras}")
+    print("load average: " + " ".join(f"{v:.2f}" for v in os.getloadavg()))
 
 
 if __name__ == "__main__":
