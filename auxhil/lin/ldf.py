@@ -8,7 +8,9 @@ signals, a frame id outside 0x00..0x3B, an encoding wider than its signal.
 All problems come in one :class:`~auxhil.errors.ConfigError`, one line each,
 with the key path inside the LDF and the nearest name (difflib).  ldfparser
 itself stops at the first bad reference; building from its parse tree is what
-lets every problem be reported at once.  The frame codec of the specs equals
+lets every problem be reported at once.  The parse tree of a file is stored
+between processes (:mod:`auxhil.diskcache`, keyed by the file's bytes and the
+installed ldfparser): parsing costs about 0.1 s of every start-up.  The frame codec of the specs equals
 ldfparser's ``LinUnconditionalFrame.encode``/``decode`` (tested against it).
 
 The seam to the bus layer
@@ -37,7 +39,9 @@ and outputs once at start.  A LIN bus resolves the same way against an
 
 from __future__ import annotations
 
+import hashlib
 import itertools
+import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -45,6 +49,7 @@ from typing import Any
 import ldfparser  # type: ignore[import-untyped]
 from lark.exceptions import LarkError
 
+from auxhil import diskcache
 from auxhil.errors import ConfigError
 from auxhil.lin.protocol import MASTER_REQUEST_ID, SIGNAL_FRAME_IDS, SLAVE_RESPONSE_ID
 from auxhil.lin.spec import (
@@ -63,6 +68,10 @@ from auxhil.lin.spec import (
     did_you_mean,
 )
 
+#: the stored parse trees' kind in :mod:`auxhil.diskcache`, and the installed ldfparser (part of their key)
+_TREE_KIND = "ldf-tree"
+_PARSER = f"{ldfparser.__file__}@{os.stat(ldfparser.__file__).st_mtime_ns}"
+
 _Dict = Mapping[str, Any]
 
 
@@ -80,7 +89,12 @@ def read_ldf(path: str | Path, *, pad_with_ones: bool = True) -> LdfSpec:
     """
     source = str(path)
     try:
-        tree = ldfparser.parse_ldf_to_dict(source, encoding="utf-8")
+        # ldfparser's parse tree of these bytes, stored between processes (parsing costs ~0.1 s of a start-up)
+        key = f"{hashlib.sha256(Path(source).read_bytes()).hexdigest()}|{_PARSER}"
+        tree = diskcache.load(_TREE_KIND, key)
+        if not isinstance(tree, dict):
+            tree = ldfparser.parse_ldf_to_dict(source, encoding="utf-8")
+            diskcache.save(_TREE_KIND, key, tree)
     except OSError as err:
         raise ConfigError([f"expected a readable LDF file, but got {err.strerror or err}"], source) from err
     except (LarkError, UnicodeDecodeError, ValueError) as err:

@@ -13,7 +13,7 @@ from CoolProp.CoolProp import PropsSI
 
 from auxhil.devices.compressor.capacity import (
     FALLBACK,
-    STORE_NAME,
+    STORE_KIND,
     enthalpy_rise_j_kg,
     fallback_enthalpy_rise,
     saturation_temperature_k,
@@ -64,5 +64,6 @@ def test_coolprop_is_imported_once_then_its_value_comes_from_the_store(tmp_path:
     second = _child(tmp_path)
     assert first == (True, exact)  # CoolProp asked, the value stored
     assert second == (False, exact)  # the same value to the last bit, CoolProp never imported
-    (tmp_path / STORE_NAME).write_text("{not json", encoding="utf-8")
+    (stored,) = tmp_path.glob(f"{STORE_KIND}-*.json")
+    stored.write_text("{not json", encoding="utf-8")
     assert _child(tmp_path) == (True, exact)  # a damaged store: CoolProp asked again

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -256,3 +257,28 @@ def test_an_unknown_protocol_version_is_refused(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match=r"LIN_protocol_version: expected 1.3, 2.0, 2.1, 2.2, ISO17987 or J2602, "
                                           r"but got '3.0'"):
         read_ldf(path)
+
+
+def test_a_stored_parse_tree_reads_the_same_and_a_changed_file_is_parsed_anew(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("AUXHIL_CACHE_DIR", str(tmp_path / "cache"))
+    ldf = tmp_path / "reg.ldf"
+    ldf.write_bytes(LDF_PATH.read_bytes())
+    first = read_ldf(ldf)  # parsed, stored
+    assert len(list((tmp_path / "cache").glob("ldf-tree-*.json"))) == 1
+    calls: list[str] = []
+    parse = ldfparser.parse_ldf_to_dict
+
+    def counted(path: str, encoding: str) -> object:
+        calls.append(path)
+        return parse(path, encoding=encoding)
+
+    monkeypatch.setattr(ldfparser, "parse_ldf_to_dict", counted)
+    assert read_ldf(ldf) == first  # from the store: not parsed
+    assert dataclasses.replace(first, source=SPEC.source) == SPEC
+    assert calls == []
+    ldf.write_text(LDF_PATH.read_text(encoding="utf-8").replace('"2.1";\nLIN_language', '"2.0";\nLIN_language'),
+                   encoding="utf-8")
+    read_ldf(ldf)
+    assert calls == [str(ldf)]  # other bytes: parsed again

@@ -22,9 +22,8 @@ equations of state: R134a Tillner-Roth and Baehr 1994, R1234yf Richter et al.
 the two-point saturation line runs a few kelvin low at condenser pressures.
 
 Importing CoolProp costs about 2.5 s of CPU and 70 MB, more than the rest of
-a start-up: its ``dh`` is therefore stored on disk between processes, in
-``coolprop-dh.json`` under ``$AUXHIL_CACHE_DIR`` (default ``~/.cache/auxhil``,
-as the alternator's bridge map), keyed by the fluid, the two pressures (as
+a start-up: its ``dh`` is therefore stored on disk between processes
+(:mod:`auxhil.diskcache`), keyed by the fluid, the two pressures (as
 ``repr``, which round-trips exactly) and the installed CoolProp (found
 without importing it: its path and modification time).  A process imports
 CoolProp only for a value not stored yet; a store that cannot be read or
@@ -34,20 +33,16 @@ written only means CoolProp is asked as before.
 from __future__ import annotations
 
 import importlib.util
-import json
-import logging
 import math
 import os
 import sys
-import tempfile
-from pathlib import Path
 from typing import NamedTuple
 
+from auxhil import diskcache
 from auxhil.errors import ConfigError
 
-LOG = logging.getLogger(__name__)
-#: the stored CoolProp values, in the cache folder
-STORE_NAME = "coolprop-dh.json"
+#: the stored CoolProp values' kind in :mod:`auxhil.diskcache`
+STORE_KIND = "coolprop-dh"
 
 
 class LatentHeat(NamedTuple):
@@ -105,13 +100,12 @@ def coolprop_enthalpy_rise(name: str, p_l: float, p_r: float) -> float | None:
     if installed is None:
         return None
     key = f"{name}|{p_l!r}|{p_r!r}|{installed}"
-    path = _cache_dir() / STORE_NAME
-    stored = _read_store(path)
-    if key in stored:
-        return stored[key]
+    stored = diskcache.load(STORE_KIND, key)
+    if isinstance(stored, float):
+        return stored
     dh = _ask_coolprop(name, p_l, p_r)
     if dh is not None:
-        _write_store(path, {**stored, key: dh})
+        diskcache.save(STORE_KIND, key, dh)
     return dh
 
 
@@ -140,35 +134,6 @@ def _coolprop_install() -> str | None:
         return f"{spec.origin}@{os.stat(spec.origin).st_mtime_ns}"
     except OSError:
         return None
-
-
-def _cache_dir() -> Path:
-    explicit = os.environ.get("AUXHIL_CACHE_DIR")
-    if explicit:
-        return Path(explicit)
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "auxhil"
-
-
-def _read_store(path: Path) -> dict[str, float]:
-    try:
-        raw = json.loads(path.read_text(encoding="utf-8"))
-        return {str(k): float(v) for k, v in raw.items()}
-    except (OSError, ValueError, AttributeError, TypeError) as err:
-        if not isinstance(err, FileNotFoundError):
-            LOG.debug("%s: not a store of CoolProp values (%s)", path, err)
-        return {}
-
-
-def _write_store(path: Path, values: dict[str, float]) -> None:
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            json.dump(values, fh, indent=0, sort_keys=True)
-        os.replace(tmp, path)
-    except OSError as err:
-        LOG.debug("%s: cannot store CoolProp values (%s)", path, err)
 
 
 def enthalpy_rise_j_kg(name: str, p_l: float, p_r: float) -> float:
