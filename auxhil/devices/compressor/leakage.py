@@ -160,9 +160,11 @@ def leak_exact(
     if K <= 0.0 or h <= 0.0:
         return mass
     g = lk.gamma
+    ct = math.cos(theta)
+    st = math.sin(theta)
     out = []
     for m, cp, sp in zip(mass, lk.cos_phi, lk.sin_phi):
-        v = v_off + k * (math.cos(theta) * cp + math.sin(theta) * sp)
+        v = v_off + k * (ct * cp + st * sp)  # cos(theta - phi)
         p = lk.C * (v / m) ** (-g)
         if p == lk.p_cc:
             out.append(m)

@@ -285,10 +285,11 @@ class Compressor(DeviceModel):
     def _other_sweep(
         self, theta: float, dtheta: float, mass: tuple[float, ...], alpha: float, w: float, wdot: float
     ) -> Sweep:
-        """The sweep of a step that is not a hil frame's single pass: the mil step's instantaneous
-        torque (:func:`.fast.sweep_instant`, the readable kernel's written-out copy), else the
-        readable :func:`.kernel.sweep` (a shaft at rest, or a sweep longer than one pass)."""
-        if self._hil:
+        """The sweep of a step that is not a hil frame's single pass: the instantaneous torque of
+        the mil step and of a hil shaft at rest (:func:`.fast.sweep_instant`, the readable
+        kernel's written-out copy), else the readable :func:`.kernel.sweep` (a hil sweep longer
+        than one pass)."""
+        if self._hil and dtheta > 1e-12:
             return sweep(self._bank(), theta, dtheta, mass, alpha, w, wdot, True)
         return sweep_instant(self._bank(), theta, dtheta, mass, alpha, w, wdot)
 
