@@ -6,12 +6,15 @@ with this venv, and the median of every figure over the runs is printed with
 the new/old ratio.  The figures:
 
 * ``replay_s``, ``plant_only_s``: wall seconds of ``replay_bench.py`` (a 60 s
-  emulated-ECU log replayed through the hil plant; the plant stepped alone);
+  emulated-ECU log replayed through the hil plant; the plant stepped alone),
+  ``replay_cpu_s``, ``plant_only_cpu_s``: the same in CPU seconds of the
+  process (the figures that hold on a loaded machine);
 * ``frame_median_us``, ``frame_hot_median_us``: ``auxhil bench --no-mil``'s
   frame compute median in the real-time loop and back to back.
 
-``--set KEY=VALUE`` applies to this tree only: with ``--old`` this very tree it gives what a
-feature costs (``--old . --set compressor.piston_clearance_m=0``: the blow-by's cost).
+``--set KEY=VALUE`` applies to the new tree only, ``--old-set`` to the old one: with ``--old`` and
+``--new`` the same tree they give what a feature costs (``--old . --new . --old-set
+compressor.piston_clearance_m=0``: the blow-by's cost).
 
 Usage: ``.venv/bin/python benchmarks/parity.py --old /tmp/speed_old [--runs 5] [--seconds 10] [--set K=V] [--json]``
 """
@@ -52,6 +55,8 @@ def figures(pythonpath: str | None, seconds: float, sets: list[str]) -> dict[str
     return {
         "replay_s": replay["replay_s"],
         "plant_only_s": replay["plant_only_s"],
+        "replay_cpu_s": replay.get("replay_cpu_s", float("nan")),
+        "plant_only_cpu_s": replay.get("plant_only_cpu_s", float("nan")),
         "frame_median_us": bench["frame_compute_us"]["median"],
         "frame_hot_median_us": bench["frame_compute_hot_us"]["median"],
     }

@@ -84,17 +84,21 @@ def main() -> None:
         floor_s = time.perf_counter() - t
 
         t = time.perf_counter()
+        c = time.process_time()
         res = replay_log(log, config)
         replay_s = time.perf_counter() - t
+        replay_cpu_s = time.process_time() - c
 
         # plant only: the same steps with the scenario's inputs (auxhil simulate's loop, no bus layer)
         plant2 = build_plant(config)
         series = list(sc.inputs.items())
         t = time.perf_counter()
+        c = time.process_time()
         for tick in range(res.steps):
             tt = tick * h
             plant2.step({name: s.at(tt) for name, s in series})
         plant_s = time.perf_counter() - t
+        plant_cpu_s = time.process_time() - c
 
     figures = {
         "log_seconds": res.duration_s,
@@ -105,6 +109,9 @@ def main() -> None:
         "floor_read_decode_s": floor_s,
         "replay_over_floor": replay_s / floor_s,
         "plant_only_s": plant_s,
+        # CPU seconds of this process: the figures that hold on a shared machine
+        "replay_cpu_s": replay_cpu_s,
+        "plant_only_cpu_s": plant_cpu_s,
         "bus_layer_s": replay_s - plant_s,
         "plant_step_us": plant_s / res.steps * 1e6,
     }
