@@ -72,7 +72,7 @@ def main() -> None:
                                        "x_real_time_cpu": args.seconds / cpu}
     if not args.no_plot_only:
         for tree, _ in trees:
-            result[f"{tree} plot"] = {"cpu_s": statistics.median(
+            result[f"{tree} the plot"] = {"cpu_s": statistics.median(
                 a[0] - b[0] for a, b in zip(samples[(tree, "plot")], samples[(tree, "no-plot")]))}
     if args.json:
         print(json.dumps({**result, "load_average": os.getloadavg()}, indent=2))
@@ -81,8 +81,8 @@ def main() -> None:
     print(f"{'tree':>4} {'variant':>8} {'CPU s':>7} {'wall s':>7} {'x real time (CPU)':>18}")
     for key, fig in result.items():
         tree, variant = key.split(" ", 1)
-        if variant == "plot":
-            print(f"{tree:>4} plot (with - without): {fig['cpu_s']:.3f} s CPU")
+        if variant == "the plot":
+            print(f"{tree:>4} the plot (with - without): {fig['cpu_s']:.3f} s CPU")
         else:
             print(f"{tree:>4} {variant:>8} {fig['cpu_s']:7.3f} {fig['wall_s']:7.3f} {fig['x_real_time_cpu']:18.1f}")
     print("load average: " + " ".join(f"{v:.2f}" for v in os.getloadavg()))
