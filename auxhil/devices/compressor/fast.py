@@ -1,4 +1,5 @@
-"""The hil frame's mean sweep, written out: :func:`.kernel.sweep_mean` at a third of its cost.
+"""The compressor kernels written out: :func:`.kernel.sweep_mean` (hil) at a third of its cost, and
+:func:`.kernel.sweep_instant` (mil) at less than half.
 
 Why it exists: one mean sweep of the shipped bank (7 pistons, 2 Gauss points,
 0.6 stroke, 0.5 rad) costs 26.0 us with the readable kernel and 8.4 us with
@@ -20,7 +21,15 @@ What it does differently, none of it physics:
 * the inertia torque is averaged with ``sum exp(-2 j phi_i)``, which is ``n``
   for one or two pistons and zero for three or more; ``sum p_cc dV`` is
   exactly zero for two or more equally spaced pistons;
-* the constants are read from tuples, one unpacking per call.
+* the constants are read from tuples, one unpacking per call;
+* new valve pressures (nearly every frame with the valve losses) change two
+  forces per Gauss point, taken with the frame's points: the per-``dtheta``
+  cache stays valid (the compressor's hil step 23.4 -> 19.8 us in
+  ``benchmarks/compressor_bench.py`` on a loaded machine, 12.5 us before the
+  valve losses and blow-by existed).
+
+:func:`sweep_instant` is the same for :func:`.kernel.sweep_instant` (the mil
+step, and a hil shaft at rest).
 """
 
 from __future__ import annotations
@@ -400,8 +409,10 @@ def sweep_instant(
     Why it exists: the mil compressor steps every 20 us; the readable kernel's ten small calls per
     piston (valve limits, pressure, axial force, dead centre, stretches, polytropes and the
     NamedTuples between them) made it 42 % of the mil plant's step (cProfile, 10 000 steps).  Here
-    one call per stretch remains.  The same expressions in the same order: equal to the readable
-    kernel to the last bit (``tests/devices/test_compressor_kernels.py``, rtol 1e-12 asserted).
+    one call per stretch remains: 2.3x faster (timeit, best of 7, a 0.006 rad sweep of the shipped
+    bank: 78.8 against 33.6 us on a loaded 2-core machine; 2.1x for a shaft at rest), the mil plant
+    step 1.4x faster with it.  The same expressions in the same order: equal to the readable kernel
+    to the last bit (``tests/devices/test_compressor_kernels.py``, rtol 1e-12 asserted).
     """
     C, gamma, v_l, v_r, p_l, p_r, p_cc = cyl.C, cyl.gamma, cyl.v_l, cyl.v_r, cyl.p_l, cyl.p_r, cyl.p_cc
     omg = 1.0 - gamma
