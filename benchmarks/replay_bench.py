@@ -8,7 +8,10 @@ Reports, in one run:
 * the ratio replay time / floor time, and the plant-only time (the plant
   stepped with the same inputs, no bus layer), which shows where the time goes.
 
-Usage: ``.venv/bin/python benchmarks/replay_bench.py [--seconds 60] [--format .blf] [--json]``
+``--set KEY=VALUE`` (repeatable) overrides a parameter, e.g.
+``compressor.piston_clearance_m=0`` to measure what the blow-by costs.
+
+Usage: ``.venv/bin/python benchmarks/replay_bench.py [--seconds 60] [--format .blf] [--set K=V] [--json]``
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ import can
 import cantools
 
 from auxhil.bus.codec import Codec
+from auxhil.config import parse_override
 from auxhil.ecu import EcuEmulator
 from auxhil.plant.plant import build_plant
 from auxhil.replay import replay_log
@@ -47,10 +51,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=60.0)
     parser.add_argument("--format", default=".blf")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="parameter override")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
 
-    sc = scenario_from_data(_scenario(args.seconds))
+    sc = scenario_from_data(_scenario(args.seconds), overrides=dict(parse_override(o) for o in args.set))
     config = sc.config
     plant = build_plant(config)
     codec = Codec.from_config(config, plant.output_names)
@@ -64,7 +69,8 @@ def main() -> None:
                     w.on_message_received(msg)
 
         # floor: read + decode with python-can and cantools
-        dbs = [cantools.database.load_file(str(p)) for p in codec.database_paths]
+        # (the LIN schedule's LDF is not a cantools format: its few frames count as unknown ids here)
+        dbs = [cantools.database.load_file(str(p)) for p in codec.database_paths if p.suffix.lower() != ".ldf"]
         t = time.perf_counter()
         n_frames = 0
         for msg in can.LogReader(str(log)):
@@ -78,17 +84,21 @@ def main() -> None:
         floor_s = time.perf_counter() - t
 
         t = time.perf_counter()
+        c = time.process_time()
         res = replay_log(log, config)
         replay_s = time.perf_counter() - t
+        replay_cpu_s = time.process_time() - c
 
         # plant only: the same steps with the scenario's inputs (auxhil simulate's loop, no bus layer)
         plant2 = build_plant(config)
         series = list(sc.inputs.items())
         t = time.perf_counter()
+        c = time.process_time()
         for tick in range(res.steps):
             tt = tick * h
             plant2.step({name: s.at(tt) for name, s in series})
         plant_s = time.perf_counter() - t
+        plant_cpu_s = time.process_time() - c
 
     figures = {
         "log_seconds": res.duration_s,
@@ -99,6 +109,9 @@ def main() -> None:
         "floor_read_decode_s": floor_s,
         "replay_over_floor": replay_s / floor_s,
         "plant_only_s": plant_s,
+        # CPU seconds of this process: the figures that hold on a shared machine
+        "replay_cpu_s": replay_cpu_s,
+        "plant_only_cpu_s": plant_cpu_s,
         "bus_layer_s": replay_s - plant_s,
         "plant_step_us": plant_s / res.steps * 1e6,
     }

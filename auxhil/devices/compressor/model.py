@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import bisect
-import dataclasses
 import math
 from collections.abc import Mapping
 from typing import ClassVar, NamedTuple
@@ -11,7 +10,7 @@ from typing import ClassVar, NamedTuple
 import numpy as np
 
 from auxhil.devices.compressor.capacity import enthalpy_rise_j_kg
-from auxhil.devices.compressor.fast import FastMeanKernel
+from auxhil.devices.compressor.fast import FastMeanKernel, sweep_instant
 from auxhil.devices.compressor.kernel import MAX_SWEEP_RAD, PI, TWO_PI, Cylinders, Sweep, sweep
 from auxhil.devices.compressor.leakage import MAX_SUCTION_DROP, build_losses, leak, leak_exact, valve_pressures
 from auxhil.devices.compressor.params import CompressorParams
@@ -93,6 +92,7 @@ class Compressor(DeviceModel):
             quad=tuple(zip((0.5 * (xg + 1.0)).tolist(), (0.5 * wg).tolist())),
         )
         self._fast = FastMeanKernel(self.cylinders)
+        self._hil = fidelity == "hil"
         #: valve losses and blow-by (:mod:`.leakage`)
         self.losses = build_losses(
             zeta=p.valve_loss_coefficient, suction_port_m2=p.suction_port_area_m2,
@@ -185,17 +185,11 @@ class Compressor(DeviceModel):
         w_t = _technical_work(self.C, self.gamma, p_l, p_r)
         return self.n * self.delivered_mass_kg(alpha, shaft_speed) * w_t / TWO_PI
 
-    def _set_valves(self, p_l: float, p_r: float) -> None:
-        """Run the kernels at new valve pressures from now on (both kernels alike)."""
-        fast = self._fast
-        fast.set_valve_pressures(p_l, p_r)
-        self._valves = (p_l, p_r, None, fast.v_l, fast.v_r)
-
     def _bank(self) -> Cylinders:
         """The readable kernel's bank at the present valve pressures (a copy of the ideal one)."""
         p_l, p_r, bank, v_l, v_r = self._valves
         if bank is None:
-            bank = dataclasses.replace(self.cylinders, p_l=p_l, p_r=p_r)
+            bank = self.cylinders.at_valves(p_l, p_r)
             self._valves = (p_l, p_r, bank, v_l, v_r)
         return bank
 
@@ -288,6 +282,17 @@ class Compressor(DeviceModel):
         """The cylinders over ``dtheta`` (:func:`.kernel.sweep`): masses after, torque, mass discharged."""
         return sweep(self.cylinders, theta, dtheta, mass, alpha, w, wdot, average)
 
+    def _other_sweep(
+        self, theta: float, dtheta: float, mass: tuple[float, ...], alpha: float, w: float, wdot: float
+    ) -> Sweep:
+        """The sweep of a step that is not a hil frame's single pass: the instantaneous torque of
+        the mil step and of a hil shaft at rest (:func:`.fast.sweep_instant`, the readable
+        kernel's written-out copy), else the readable :func:`.kernel.sweep` (a hil sweep longer
+        than one pass)."""
+        if self._hil and dtheta > 1e-12:
+            return sweep(self._bank(), theta, dtheta, mass, alpha, w, wdot, True)
+        return sweep_instant(self._bank(), theta, dtheta, mass, alpha, w, wdot)
+
     # -- control -----------------------------------------------------------
 
     def _decay(self, h: float) -> float:
@@ -321,7 +326,7 @@ class Compressor(DeviceModel):
         w_s = w_p if locked else w_shaft
         wdot = a_p if locked else 0.0
         dtheta = w_s * h
-        hil = self.fidelity == "hil"
+        hil = self._hil
         tan_a = math.tan(alpha)
         # valve_pressures written out (a call less per frame)
         q = tan_a * w_s
@@ -330,13 +335,14 @@ class Compressor(DeviceModel):
         p_le = self.p_l - (drop if drop < self._drop_cap else self._drop_cap)
         p_re = self.p_r + self._discharge_k * q
         valves = self._valves
-        if p_le != valves[0] or p_re != valves[1]:
-            self._set_valves(p_le, p_re)
-            valves = self._valves
+        if p_le != valves[0] or p_re != valves[1]:  # both kernels at the new valve pressures (nearly every frame)
+            fast = self._fast
+            fast.set_valve_pressures(p_le, p_re)
+            valves = self._valves = (p_le, p_re, None, fast.v_l, fast.v_r)
         if hil and 1e-12 < dtheta <= MAX_SWEEP_RAD:  # the real-time frame: one pass of the written-out kernel
             mass, t_load, discharged, indicated = self._fast(theta, dtheta, mass, alpha, w_s, wdot)
         else:
-            mass, t_load, discharged, indicated = sweep(self._bank(), theta, dtheta, mass, alpha, w_s, wdot, hil)
+            mass, t_load, discharged, indicated = self._other_sweep(theta, dtheta, mass, alpha, w_s, wdot)
         k = self._ar * tan_a
         v_off = self._vc + k if self._fixed_tdc else self._v_off_centre  # stroke_volume(tan_a)
         theta_next = (theta + dtheta) % TWO_PI
