@@ -210,7 +210,7 @@ def test_local_cluster_default_binds_loopback_and_runs_a_batch(logs: list[Path],
 
 def test_ctrl_c_keeps_the_rows_finished(dask_cluster: DaskCluster, logs: list[Path], tmp_path: Path) -> None:
     out = tmp_path / "out"
-    many = [str(p) for p in logs] * 4
+    many = [str(p) for p in logs] * 20  # long enough that the interrupt lands mid-batch (a warm task is ~0.1 s)
     proc = subprocess.Popen([sys.executable, "-m", "auxhil", "batch", "validate", *many, "--out", str(out),
                              "--scheduler", dask_cluster.address, *_signal_args()],
                             cwd=ROOT, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
