@@ -132,8 +132,12 @@ class PlantSwap:
             done.wait()
         return box[0]
 
-    def take(self, old: Plant) -> tuple[Config, Plant] | None:
-        """Called at a frame boundary: the waiting plant with ``old``'s state, or None."""
+    def take(self, old: Plant, next_tick: int) -> tuple[Config, Plant] | None:
+        """Called at a frame boundary: the waiting plant with ``old``'s state, or None.
+
+        ``next_tick`` is the loop's tick of the first frame on the new plant (the hub's ticks are the
+        loop's: the plant's own step count falls behind it where frames were skipped).
+        """
         if self._pending is None:
             return None
         with self._lock:
@@ -142,7 +146,7 @@ class PlantSwap:
             return None
         config, plant, done, box = pending
         transfer_state(old, plant)
-        box.append(AppliedAt(plant.tick, plant.time_s))
+        box.append(AppliedAt(next_tick, plant.time_s))
         done.set()
         return config, plant
 

@@ -356,7 +356,7 @@ class Daemon:
         if reloaded is not None:
             self.plant = reloaded.plant
             self.config = reloaded.config  # runtime settings are read once at start (a restart applies them)
-        swapped = self.control.swap.take(self.plant) if self.control is not None else None
+        swapped = self.control.swap.take(self.plant, tick + 1) if self.control is not None else None
         if swapped is not None:
             self.config, self.plant = swapped
         if (reloaded is not None or swapped is not None) and self.faults is not None:
