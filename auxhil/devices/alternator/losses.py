@@ -93,7 +93,8 @@ class IronLoss:
     def __init__(self, p: LossParams | None, pole_pairs: float, smoothing_rad_s: float) -> None:
         self.params = p
         if p is None:
-            p = LossParams(1.0, 1.0, 0.0, 0.0, 2.0, 0.0, 0.0)
+            # no loss: zero mass and coefficients, the geometry any value in range
+            p = LossParams(1.0, 1e-3, 0.0, 0.0, 2.0, 0.0, 0.0)
         self._inv_na = 1.0 / (p.stator_turns_per_phase * p.core_area_m2)
         self._alpha = p.steinmetz_exponent
         # T_h = m k_h B^alpha (P/2) / (2 pi) tanh(w / w_s): P_h / w_m with f = (P/2) w_m / (2 pi)

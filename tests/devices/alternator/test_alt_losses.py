@@ -149,3 +149,10 @@ def test_the_model_stays_at_the_hot_point_it_is_started_at() -> None:
         x, y = m.step(k * h, h, x, u)
     np.testing.assert_allclose(y["alt_current_a"], point.current_a, rtol=0.01)
     np.testing.assert_allclose([x.t_stator, x.t_rotor, x.t_diode], [ts, tr, td], atol=0.05)
+
+
+def test_a_machine_without_a_losses_section_has_no_iron_or_stray_torque() -> None:
+    """``alternator.losses: null`` is a valid machine whose iron and stray torques are 0 at any operating point."""
+    none = IronLoss(None, MACHINE.pole_pairs, MACHINE.friction_smoothing_rad_s)
+    for omega_m, psi, i_sq in ((628.3, 12.2e-3, 3.0e4), (50.0, 1e-3, 10.0)):
+        assert none.torques(omega_m, psi, i_sq) == (0.0, 0.0)
