@@ -1,14 +1,24 @@
-"""Read and check a parameter file in a child process, under a memory and a time limit.
+"""Read, check and build a parameter file in a child process, under a memory and a time limit.
 
-A reload must not let a hostile file touch the daemon: parsing and checking
-run in a fresh interpreter (:func:`main` in a new ``python``: nothing of
-the daemon's state is shared, the frame's interpreter and its GIL are not used)
-whose address space is capped with ``RLIMIT_AS``
-(:data:`CHECK_MEMORY_BYTES`) and which is killed after :data:`CHECK_TIMEOUT_S`.
-It hands back the checked :class:`~auxhil.config.Config` (pickled: frozen
-dataclasses, plain data) or one line saying why it refused.  Whatever
-happens in the child (a refusal, a MemoryError, a crash, a time-out) is a
-:class:`~auxhil.errors.ConfigError` in the parent.
+A reload must not let a hostile file touch the daemon, nor a heavy one take
+the frame's time: parsing, checking and building the plant run in a fresh
+interpreter (:func:`main` in a new ``python``: nothing of the daemon's state
+is shared, the frame's interpreter and its GIL are not used) whose address
+space is capped with ``RLIMIT_AS`` (:data:`CHECK_MEMORY_BYTES`) and which is
+killed after :data:`CHECK_TIMEOUT_S`.  The child drops a real-time
+scheduling it inherited from the reload thread before it imports anything:
+it competes with the loop's burners, never with the loop.
+
+It hands back the checked :class:`~auxhil.config.Config` and, when asked for
+the plant of a list of devices, the built :class:`~auxhil.plant.plant.Plant`
+(:class:`Checked`), pickled in pieces (:mod:`auxhil.runtime.pieces`, so that
+loading it never holds the daemon's interpreter for more than ~0.1 ms at a
+time); the expensive parts of a build (the alternator's bridge map: 10 s for
+a 200 x 50 map) happen there.  A plant the child cannot build as asked (a
+device registered only in the daemon) or cannot pickle comes back as the
+checked parameters alone, and the caller builds it.  Whatever goes wrong in
+the child (a refusal, a MemoryError, a crash, a time-out) is one
+:class:`~auxhil.errors.ConfigError` line in the parent.
 """
 
 from __future__ import annotations
@@ -20,16 +30,40 @@ import subprocess
 import sys
 import types
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from auxhil.config import DEFAULT_CONFIG, Config, load_config
 from auxhil.errors import AuxhilError, ConfigError
+from auxhil.plant.plant import Plant, build_plant
+from auxhil.runtime import pieces
 
 #: address-space limit of the checking process, bytes (the interpreter with numpy needs ~0.5 GiB of it)
 CHECK_MEMORY_BYTES = 2 * 1024**3
-#: longest a check may take, s (the shipped file takes ~0.5 s, the child's start-up ~1 s)
+#: longest a check and build may take, s (the shipped file ~0.5 s, the child's start-up ~1 s, a 200 x 50
+#: alternator map ~10 s)
 CHECK_TIMEOUT_S = 60.0
+
+#: the child's command: leave the reload thread's real-time scheduling (if any) before the imports
+_CHILD = (
+    "import os\n"
+    "try:\n"
+    "    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))\n"
+    "except (AttributeError, OSError):\n"
+    "    pass\n"
+    "from auxhil.runtime.isolated import main\n"
+    "main()\n"
+)
+
+
+@dataclass(frozen=True)
+class Checked:
+    """What the child hands back: the checked parameters and the plant built from them (or None)."""
+
+    config: Config
+    #: the hil plant of the devices asked for, built in the child; None: build it in the caller
+    plant: Plant | None
 
 
 def _mapping_proxy(data: dict[Any, Any]) -> types.MappingProxyType[Any, Any]:
@@ -40,39 +74,58 @@ def _mapping_proxy(data: dict[Any, Any]) -> types.MappingProxyType[Any, Any]:
 copyreg.pickle(types.MappingProxyType, lambda m: (_mapping_proxy, (dict(m),)))
 
 
+def _built(config: Config, devices: tuple[str, ...] | None) -> list[bytes] | None:
+    """``(config, plant)`` in pieces, or None when ``devices`` were not asked for or are not what is built here."""
+    if devices is None:
+        return None
+    plant = build_plant(config, "hil")
+    if tuple(d.name for d in plant.devices) != devices:
+        return None  # the daemon registered other devices than a fresh interpreter knows
+    try:
+        return pieces.dumps((config, plant))
+    except (pickle.PicklingError, TypeError, AttributeError, RecursionError):
+        return None  # a device holding something that does not pickle: the caller builds it
+
+
 def _check_child(request: bytes) -> bytes:
-    """The child's work: limit the address space, load and check; ``("ok", config)`` or ``("error", line)``."""
-    path, overrides, memory_bytes = pickle.loads(request)
+    """The child's work: limit the address space, load, check and build.
+
+    ``("plant", pieces of (config, plant))``, ``("config", config)`` or ``("error", line)``.
+    """
+    path, overrides, memory_bytes, devices = pickle.loads(request)
     try:
         resource.setrlimit(resource.RLIMIT_AS, (memory_bytes, memory_bytes))
-        reply: tuple[str, Any] = ("ok", load_config(path, overrides))
+        config = load_config(path, overrides)
+        built = _built(config, devices)
+        reply: tuple[str, Any] = ("config", config) if built is None else ("plant", built)
     except AuxhilError as err:
         reply = ("error", str(err))
     except MemoryError:
-        reply = ("error", f"expected a file that checks within {memory_bytes >> 20} MiB, but it needs more")
+        reply = ("error", f"expected a file that checks and builds within {memory_bytes >> 20} MiB, but it needs more")
     except Exception as err:  # a hostile file must not end in a traceback: one line, whatever it raised
         reply = ("error", f"expected a file that checks, but got {type(err).__name__}: {str(err)[:200]}")
-    return pickle.dumps(reply)
+    return pickle.dumps(reply, protocol=pickle.HIGHEST_PROTOCOL)
 
 
-def load_config_isolated(
+def check_isolated(
     path: Path | None,
     overrides: Mapping[str, Any],
+    devices: tuple[str, ...] | None = None,
     *,
     timeout_s: float = CHECK_TIMEOUT_S,
     memory_bytes: int = CHECK_MEMORY_BYTES,
-) -> Config:
-    """:func:`auxhil.config.load_config` in a child process under the limits; any failure is a ConfigError.
+) -> Checked:
+    """Load and check in a child process under the limits, and build the plant of ``devices`` there too.
 
-    The child is a fresh interpreter running :func:`main` (not a multiprocessing child, which would run
-    the daemon's ``__main__`` again); the request goes in on stdin, the verdict comes back on stdout.
+    ``devices``: the names of the caller's plant's devices, in order (None: check only).  Any failure is a
+    ConfigError.  The child is a fresh interpreter running :func:`main` (not a multiprocessing child, which
+    would run the daemon's ``__main__`` again); the request goes in on stdin, the verdict comes back on stdout.
     """
     source = str(path if path is not None else DEFAULT_CONFIG)
-    request = pickle.dumps((path, dict(overrides), memory_bytes))
+    request = pickle.dumps((path, dict(overrides), memory_bytes, devices))
     try:
         done = subprocess.run(
-            [sys.executable, "-c", "from auxhil.runtime.isolated import main; main()"],
-            input=request, capture_output=True, timeout=timeout_s, check=False,
+            [sys.executable, "-c", _CHILD], input=request, capture_output=True, timeout=timeout_s, check=False
         )
     except subprocess.TimeoutExpired as err:
         raise ConfigError(
@@ -86,10 +139,28 @@ def load_config_isolated(
         raise ConfigError(
             [f"expected the check to end with a verdict, but its process died (exit code {done.returncode})"], source
         ) from err
-    if kind != "ok":
+    if kind == "error":
         raise ConfigError([value])
-    config: Config = value
-    return config
+    if kind == "config":
+        return Checked(value, None)
+    try:
+        config, plant = pieces.loads(value)
+    except Exception as err:  # whatever stops the load (MemoryError here, a damaged piece) is a refusal
+        raise ConfigError(
+            [f"expected the built plant back from the checking process, but got {type(err).__name__}: {err}"], source
+        ) from err
+    return Checked(config, plant)
+
+
+def load_config_isolated(
+    path: Path | None,
+    overrides: Mapping[str, Any],
+    *,
+    timeout_s: float = CHECK_TIMEOUT_S,
+    memory_bytes: int = CHECK_MEMORY_BYTES,
+) -> Config:
+    """:func:`auxhil.config.load_config` in a child process under the limits; any failure is a ConfigError."""
+    return check_isolated(path, overrides, None, timeout_s=timeout_s, memory_bytes=memory_bytes).config
 
 
 def main() -> None:

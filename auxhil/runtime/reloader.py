@@ -2,16 +2,22 @@
 
 :meth:`Reloader.request` only sets a flag (async-signal safe).  At the next
 frame boundary (:meth:`Reloader.poll`, in the daemon's housekeeping) a helper
-thread starts; it has the parameter file read and checked in a child process
-under a memory and time limit (:mod:`auxhil.runtime.isolated`) and builds a
-new plant from the checked parameters while the frames go on (the interpreter's switch interval is lowered
-meanwhile, so the loop gets the GIL back quickly).  At a later boundary the
-result is taken over: a refused file is logged and the old parameters kept;
-an accepted one gives a new plant with the device states of the old one
-(:func:`transfer_state`), handed to the daemon as :class:`Reloaded`.
+thread starts; it has the parameter file read, checked and its plant built
+in a child process under a memory and time limit
+(:mod:`auxhil.runtime.isolated`) while the frames go on: the expensive part
+of a build (the alternator's bridge map) never runs in the daemon's
+interpreter.  The thread only waits for the child and loads the built plant
+in pieces of ~0.1 ms (the interpreter's switch interval is lowered
+meanwhile, so the loop gets the GIL back between two pieces), then moves it
+out of the collector's young generations (:func:`~auxhil.runtime.realtime.adopt_new_objects`).
+A plant the child could not build as asked is built in the thread instead.
+At a later boundary the result is taken over: a refused file is logged and
+the old parameters kept; an accepted one gives a new plant with the device
+states of the old one (:func:`transfer_state`), handed to the daemon as
+:class:`Reloaded`.
 
 Whatever a build raises (a refused file, but also a RecursionError or
-MemoryError from a hostile one) ends as a refusal: the old parameters stay,
+MemoryError from a hostile one, a child killed at its memory or time limit) ends as a refusal: the old parameters stay,
 the switch interval is restored and the next SIGHUP reloads again.  A SIGHUP
 that arrives while a reload builds is queued (one): it starts when the
 running one is taken over, so the newest file is always read.
@@ -37,7 +43,8 @@ import numpy as np
 from auxhil.config import Config
 from auxhil.errors import AuxhilError, ConfigError
 from auxhil.plant.plant import Plant, build_plant
-from auxhil.runtime.isolated import load_config_isolated
+from auxhil.runtime.isolated import CHECK_MEMORY_BYTES, CHECK_TIMEOUT_S, check_isolated
+from auxhil.runtime.realtime import adopt_new_objects
 
 LOG = logging.getLogger(__name__)
 
@@ -84,35 +91,62 @@ def transfer_state(old: Plant, new: Plant) -> None:
             LOG.warning("reload: %s state layout changed, the device starts from its initial state", dev.name)
 
 
-def build_reload(
-    path: Path | None, overrides: Mapping[str, Any], frame_s: float, outputs: tuple[str, ...]
-) -> tuple[Config, Plant]:
-    """Read and check the parameter file (in a child process, under limits) and build its plant.
+@dataclass(frozen=True)
+class ReloadLimits:
+    """The limits of the reload's child process."""
 
-    Refuses what a reload cannot apply.
+    #: its address space, bytes
+    memory_bytes: int = CHECK_MEMORY_BYTES
+    #: its run time (start-up, check and build), s
+    timeout_s: float = CHECK_TIMEOUT_S
+
+
+def build_reload(
+    path: Path | None,
+    overrides: Mapping[str, Any],
+    frame_s: float,
+    outputs: tuple[str, ...],
+    devices: tuple[str, ...] | None = None,
+    limits: ReloadLimits = ReloadLimits(),
+) -> tuple[Config, Plant]:
+    """Read, check and build the parameter file's plant of ``devices`` (in a child process, under ``limits``).
+
+    Refuses what a reload cannot apply.  Builds the plant here only when the child could not.
     """
-    new_config = load_config_isolated(path, overrides)
+    checked = check_isolated(
+        path, overrides, devices, timeout_s=limits.timeout_s, memory_bytes=limits.memory_bytes
+    )
+    new_config = checked.config
     if new_config.runtime.frame_s != frame_s:
         raise ConfigError(
             [f"runtime.frame_s: expected {frame_s} (a change needs a restart), but got {new_config.runtime.frame_s}"],
             new_config.source,
         )
-    new_plant = build_plant(new_config, "hil")
+    new_plant = checked.plant if checked.plant is not None else build_plant(new_config, "hil")
     if tuple(new_plant.output_names) != outputs:
         raise ConfigError(["<devices>: expected the same plant outputs, but the file changes them"])
     return new_config, new_plant
 
 
 class Reloader:
-    """Reloads the parameter file at ``path`` (with ``overrides``) for a plant on ``frame_s`` frames."""
+    """Reloads the parameter file at ``path`` (with ``overrides``) for a plant on ``frame_s`` frames.
+
+    ``limits``: the memory and time limits of the child process that checks and builds.
+    """
 
     def __init__(
-        self, path: Path | None, overrides: Mapping[str, Any], frame_s: float, outputs: tuple[str, ...] | list[str]
+        self,
+        path: Path | None,
+        overrides: Mapping[str, Any],
+        frame_s: float,
+        outputs: tuple[str, ...] | list[str],
+        limits: ReloadLimits | None = None,
     ) -> None:
         self.path = path
         self.overrides: dict[str, Any] = dict(overrides)
         self.frame_s = frame_s
         self.outputs = tuple(outputs)
+        self.limits = limits if limits is not None else ReloadLimits()
         #: reloads applied, and refused (the old parameters kept)
         self.applied = 0
         self.refused = 0
@@ -122,6 +156,7 @@ class Reloader:
         self._lock = threading.Lock()
         self._switch = sys.getswitchinterval()
         self._queued = False
+        self._devices: tuple[str, ...] | None = None
 
     @property
     def in_progress(self) -> bool:
@@ -134,7 +169,7 @@ class Reloader:
     def poll(self, config: Config, plant: Plant) -> Reloaded | None:
         """At a frame boundary: start a requested reload, or take over a finished one (state from ``plant``)."""
         if self._requested:
-            self._start()
+            self._start(plant)
         if self._result is None:
             return None
         return self._finish(config, plant)
@@ -154,7 +189,7 @@ class Reloader:
             self._thread = None
             sys.setswitchinterval(self._switch)
 
-    def _start(self) -> None:
+    def _start(self, plant: Plant) -> None:
         if self._thread is not None:
             if not self._queued:
                 self._queued = True
@@ -162,6 +197,7 @@ class Reloader:
             return
         self._requested = False
         self._queued = False
+        self._devices = tuple(d.name for d in plant.devices)  # the child builds the same devices
         self._switch = sys.getswitchinterval()
         sys.setswitchinterval(RELOAD_SWITCH_INTERVAL_S)
         self._thread = threading.Thread(target=self._build, name="auxhil-reload", daemon=True)
@@ -170,7 +206,8 @@ class Reloader:
     def _build(self) -> None:
         result: tuple[Config, Plant] | BaseException = RuntimeError("the reload ended without a result")
         try:
-            result = build_reload(self.path, self.overrides, self.frame_s, self.outputs)
+            result = build_reload(self.path, self.overrides, self.frame_s, self.outputs, self._devices, self.limits)
+            adopt_new_objects()  # the next young collection between frames does not walk the new plant
         # a refused file is an AuxhilError, but a hostile file may make any part of the build fail
         # (RecursionError, MemoryError, a bug): that is a refusal too, the daemon keeps its parameters
         # and must be able to reload again

@@ -11,9 +11,13 @@ import numpy as np
 import pytest
 
 from auxhil.config import Config, load_config
+from auxhil.devices.alternator import hilmap, mapstore
 from auxhil.errors import ConfigError
 from auxhil.plant.plant import Plant, build_plant
-from auxhil.runtime.reloader import Reloaded, Reloader, build_reload, transfer_state
+from auxhil.runtime.clock import FakeClock
+from auxhil.runtime.daemon import Daemon
+from auxhil.runtime.notify import Notifier
+from auxhil.runtime.reloader import Reloaded, Reloader, ReloadLimits, build_reload, transfer_state
 
 from .conftest import write_config
 
@@ -202,3 +206,79 @@ def test_a_request_during_a_reload_is_queued_once(
     assert reloader.applied == 2 and len(builds) == 2
     assert not reloader.in_progress and reloader.poll(config, plant) is None
     assert sum("runs after it" in r.message for r in caplog.records) == 1
+
+
+#: an alternator map of 60 x 15 points: ~3 times the shipped 40 x 7, generated in the reload's child
+HEAVY = {"alternator.hil_map_points_a": 60, "alternator.hil_map_points_b": 15}
+
+
+def test_a_heavy_reload_is_built_in_the_child_while_the_daemon_runs_its_frames(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("AUXHIL_CACHE_DIR", str(tmp_path / "cache"))  # no stored map: the child generates it
+    path = write_config(tmp_path / "p.yaml", {"bus.channel": "reload-heavy"})
+    daemon = Daemon(load_config(path), config_path=path, clock=FakeClock(), notifier=Notifier({}))
+    generated: list[object] = []
+
+    def spy(key: tuple[float | int, ...]) -> hilmap.BridgeMap:
+        generated.append(key)  # a map generated in the daemon's interpreter: what must not happen
+        raise AssertionError("the bridge map was generated in the daemon's process")
+
+    monkeypatch.setattr(hilmap, "generate", spy)
+    monkeypatch.setattr(mapstore, "generate", spy)
+    try:
+        daemon.step_frames(10)
+        old_plant = daemon.plant
+        write_config(path, {"bus.channel": "reload-heavy", **HEAVY})
+        daemon.request_reload()
+        during = 0
+        while daemon.reloads + daemon.reloads_refused == 0:  # the child's time limit ends a hung reload
+            daemon.step_frames(1)
+            during += 1
+        assert (daemon.reloads, daemon.reloads_refused) == (1, 0)
+        assert generated == []
+        bridge = daemon.plant.devices[1].bridge
+        assert (bridge.n_a, bridge.n_b) == (60, 15)  # the new map, built in the child
+        assert daemon.plant is not old_plant and daemon.plant.tick == old_plant.tick
+        # the frames went on while the child built: many more than the reload's own two boundaries
+        assert during > 100
+        assert daemon.loop.stats.frames == 10 + during
+    finally:
+        daemon.close()
+
+
+@pytest.mark.parametrize(
+    ("limits", "heavy", "reason"),
+    [
+        # less address space than the child's interpreter needs to start: its allocations fail
+        (ReloadLimits(memory_bytes=64 * 1024**2), False, "expected"),
+        # a 200 x 50 map takes seconds to generate: more than the 1 s the child is given
+        (ReloadLimits(timeout_s=1.0), True, "expected the check to end within 1 s"),
+    ],
+)
+def test_a_reload_beyond_its_memory_or_time_limit_is_refused_in_one_line_and_the_next_one_works(
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    caplog: pytest.LogCaptureFixture,
+    limits: ReloadLimits,
+    heavy: bool,
+    reason: str,
+) -> None:
+    monkeypatch.setenv("AUXHIL_CACHE_DIR", str(tmp_path / "cache"))
+    path = write_config(tmp_path / "p.yaml")
+    config = load_config(path)
+    plant = _stepped(config, 5)
+    reloader = Reloader(path, {}, FRAME, plant.output_names, limits)
+    changes = {"alternator.hil_map_points_a": 200, "alternator.hil_map_points_b": 50} if heavy else {}
+    write_config(path, {"pump.efficiency": 0.6, **changes})
+    with caplog.at_level(logging.ERROR, logger="auxhil.runtime.reloader"):
+        assert _reload(reloader, config, plant) is None
+    assert (reloader.applied, reloader.refused) == (0, 1)
+    refusals = [r.getMessage() for r in caplog.records if r.levelno >= logging.ERROR]
+    assert len(refusals) == 1 and "\n" not in refusals[0]
+    assert "reload refused, old parameters kept" in refusals[0] and reason in refusals[0]
+    reloader.limits = ReloadLimits()
+    write_config(path, {"pump.efficiency": 0.7})
+    reloaded = _reload(reloader, config, plant)
+    assert reloaded is not None and reloaded.config.raw["pump"]["efficiency"] == 0.7
+    assert reloader.applied == 1

@@ -1,0 +1,114 @@
+"""Pickles in pieces: an object graph from another process, loaded without holding the interpreter long.
+
+``pickle.loads`` is one C call that never lets another thread run: a plant
+built in the reload's child process with a 200 x 50 alternator bridge map
+(about 100,000 floats in nested tuples) holds the interpreter's lock for
+~9 ms while it loads, six frames of 1.6 ms.  :func:`dumps` cuts the graph at
+every instance of a class, every tuple, list or dict of at least
+:data:`PIECE_ITEMS` items and every one whose items are containers (so that
+each row of a grid is a piece): each is pickled on its own (the pieces it holds
+replaced by their numbers, ``persistent_id``), children before parents, the
+root last.  A graph with a cycle through such an object goes as one piece.
+:func:`loads` loads the pieces in that order, one short C call each (tens of
+microseconds); between two calls the loop's thread takes the lock within
+the interpreter's switch interval.  Shared objects stay shared (one piece
+each).  The result equals ``pickle.loads(pickle.dumps(obj))``.
+"""
+
+from __future__ import annotations
+
+import io
+import pickle
+import types
+from typing import Any
+
+#: a tuple or list with this many items or more is a piece of its own
+PIECE_ITEMS = 16
+
+
+class _Pickler(pickle.Pickler):
+    """Pickles one piece; the large containers inside it become pieces of their own (before it)."""
+
+    def __init__(self, file: io.BytesIO, root: object, pieces: list[bytes], numbers: dict[int, int],
+                 open_ids: set[int]) -> None:
+        super().__init__(file, protocol=pickle.HIGHEST_PROTOCOL)
+        self._root = root
+        self._pieces = pieces
+        self._numbers = numbers
+        self._open = open_ids
+
+    def persistent_id(self, obj: Any) -> int | None:
+        if obj is self._root or not _cut(obj):
+            return None
+        key = id(obj)
+        number = self._numbers.get(key)
+        if number is None:
+            if key in self._open:  # an object inside itself: pieces cannot refer to a later one
+                raise _CycleError
+            number = _dump(obj, self._pieces, self._numbers, self._open)
+        return number
+
+
+class _CycleError(Exception):
+    """The graph holds a cycle through a cut object: it goes as one piece."""
+
+
+#: objects that pickle as a reference (by name), never cut
+_BY_NAME = (type, types.FunctionType, types.BuiltinFunctionType, types.MethodType, types.ModuleType)
+
+
+_CONTAINERS = (tuple, list, dict)
+
+
+def _cut(obj: object) -> bool:
+    """Whether ``obj`` is a piece of its own: an instance of a class, a large tuple, list or dict, or one of
+    containers (a grid: each of its rows is then a piece)."""
+    kind = type(obj)
+    if kind is tuple or kind is list:
+        n = len(obj)  # type: ignore[arg-type]
+        return n >= PIECE_ITEMS or (n >= 2 and type(obj[0]) in _CONTAINERS)  # type: ignore[index]
+    if kind is dict:
+        n = len(obj)  # type: ignore[arg-type]
+        return n >= PIECE_ITEMS or (n >= 2 and type(next(iter(obj.values()))) in _CONTAINERS)  # type: ignore[attr-defined]
+    return hasattr(obj, "__dict__") and not isinstance(obj, _BY_NAME)
+
+
+def _dump(obj: object, pieces: list[bytes], numbers: dict[int, int], open_ids: set[int]) -> int:
+    open_ids.add(id(obj))
+    buffer = io.BytesIO()
+    _Pickler(buffer, obj, pieces, numbers, open_ids).dump(obj)
+    open_ids.discard(id(obj))
+    pieces.append(buffer.getvalue())
+    numbers[id(obj)] = len(pieces) - 1
+    return len(pieces) - 1
+
+
+def dumps(obj: object) -> list[bytes]:
+    """``obj`` as pickled pieces (children first, ``obj`` last), for :func:`loads`."""
+    pieces: list[bytes] = []
+    try:
+        _dump(obj, pieces, {}, set())  # ids are keys only while dumping: every object is alive in ``obj``
+    except _CycleError:
+        return [pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)]
+    return pieces
+
+
+class _Unpickler(pickle.Unpickler):
+    def __init__(self, data: bytes, loaded: list[Any]) -> None:
+        super().__init__(io.BytesIO(data))
+        self._loaded = loaded
+
+    def persistent_load(self, pid: Any) -> Any:
+        if not isinstance(pid, int) or not 0 <= pid < len(self._loaded):
+            raise pickle.UnpicklingError(f"expected a piece number below {len(self._loaded)}, but got {pid!r}")
+        return self._loaded[pid]
+
+
+def loads(pieces: list[bytes]) -> Any:
+    """The object :func:`dumps` cut into ``pieces``, loaded one piece at a time."""
+    loaded: list[Any] = []
+    for data in pieces:  # the loop's thread may take the interpreter between two pieces
+        loaded.append(_Unpickler(data, loaded).load())
+    if not loaded:
+        raise pickle.UnpicklingError("expected at least one piece, but got none")
+    return loaded[-1]

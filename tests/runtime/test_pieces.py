@@ -1,0 +1,75 @@
+"""Pickles in pieces: the graph comes back equal (shared objects shared), cut into small pieces."""
+
+from __future__ import annotations
+
+import math
+import pickle
+from dataclasses import dataclass
+
+import numpy as np
+
+from auxhil.config import load_config
+from auxhil.plant.plant import build_plant
+from auxhil.runtime import pieces
+
+
+@dataclass(frozen=True)
+class _Map:
+    g: tuple[tuple[float, ...], ...]
+    name: str
+
+
+def _grid(n: int, m: int) -> tuple[tuple[float, ...], ...]:
+    return tuple(tuple(math.sin(i * m + j) for j in range(m)) for i in range(n))
+
+
+def test_a_nested_graph_comes_back_equal_and_shared_objects_stay_shared() -> None:
+    grid = _grid(200, 50)
+    shared = _Map(grid, "shared")
+    graph = {"a": shared, "b": [shared, shared], "grid": grid, "array": np.arange(1000.0), "small": (1, 2.5, "x")}
+    got = pieces.loads(pieces.dumps(graph))
+    assert got["a"] == shared and got["grid"] == grid and got["small"] == (1, 2.5, "x")
+    np.testing.assert_array_equal(got["array"], graph["array"])
+    assert got["a"] is got["b"][0] is got["b"][1]  # one object, as in the original
+    assert got["a"].g is got["grid"]
+
+
+def test_no_piece_holds_more_than_one_row_of_a_large_grid() -> None:
+    grid = _grid(200, 50)
+    cut = pieces.dumps(_Map(grid, "m"))
+    # 200 rows of 50 floats, the grid of 200 references, the instance and its attributes: each its own piece
+    assert len(cut) == 200 + 3
+    row_bytes = len(pickle.dumps(grid[0], protocol=pickle.HIGHEST_PROTOCOL))
+    assert max(len(p) for p in cut) <= 2 * row_bytes  # none holds more than about one row
+    assert pieces.loads(cut).g == grid
+
+
+class _Node:
+    def __init__(self) -> None:
+        self.children: list[_Node] = []
+        self.parent: _Node | None = None
+
+
+def test_a_cycle_through_an_instance_goes_as_one_piece() -> None:
+    root = _Node()
+    child = _Node()
+    child.parent = root
+    root.children.append(child)
+    cut = pieces.dumps(root)
+    assert len(cut) == 1
+    got = pieces.loads(cut)
+    assert got.children[0].parent is got
+
+
+def test_a_plant_with_a_large_bridge_map_steps_exactly_like_the_original() -> None:
+    config = load_config(None, {"alternator.hil_map_points_a": 60, "alternator.hil_map_points_b": 15})
+    plant = build_plant(config, "hil")
+    cut = pieces.dumps((config, plant))
+    assert len(cut) > 2 * 59  # the rows of the map's cells are pieces of their own
+    whole_map = len(pickle.dumps(plant.devices[1].bridge, protocol=pickle.HIGHEST_PROTOCOL))
+    assert max(len(p) for p in cut) < whole_map / 8  # the largest piece (G, 60 x 15) a small part of the map
+    config2, copy = pieces.loads(cut)
+    assert copy.config is config2
+    u = {"engine_speed_rpm": 2500.0, "ac_clutch": 1.0, "ac_duty": 0.6, "electrical_load_w": 1200.0}
+    for _ in range(300):
+        assert copy.step(u) == plant.step(u)  # bit for bit: the same floats in the same order
