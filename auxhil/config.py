@@ -100,7 +100,8 @@ class RuntimeParams:
         c.in_range("warmup_s", 0.0, 0.01)
         c.check("warmup_s", self.warmup_s < 0.5 * self.frame_s, "less than half of frame_s")
         c.in_range("realtime_priority", 0, 99)
-        c.check("cpu_affinity", all(isinstance(v, int) and v >= 0 for v in self.cpu_affinity), "CPU numbers >= 0")
+        c.check("cpu_affinity", all(isinstance(v, int) and 0 <= v < 1024 for v in self.cpu_affinity),
+                "CPU numbers in [0, 1023]")
         c.in_range("stats_interval_s", 0.0, 86400.0)
         c.in_range("status_interval_s", 0.0, 86400.0)
         c.in_range("watchdog_max_overruns", 0, 1_000_000)

@@ -7,31 +7,31 @@
 # Override any value by dotted key: `auxhil simulate S.yaml --set pump.vanes=12`.
 
 runtime:
-  frame_s: 0.0016          # s; thesis 5.2: the dSPACE HiL step time
-  mil_step_s: 0.00002      # s; estimate: 20 us resolves the pump's 10-vane ripple (~0.35 deg/step at 6000 rpm)
+  frame_s: 0.0016          # s; [1e-5, 1] (range: 10 us is below one CAN frame's time, 1 s above any ECU cycle); thesis 5.2: the dSPACE HiL step time
+  mil_step_s: 0.00002      # s; [1e-7, 1e-2] (range: resolves a 10-vane pump ripple up to 10 x 8000 rpm at the low end); estimate: 20 us resolves the pump's 10-vane ripple (~0.35 deg/step at 6000 rpm)
   overrun_policy: skip     # skip | stop; thesis 5.2: an overrun is an error on dSPACE, here skipping keeps a bench rig alive
-  spin_s: 0.0              # s; estimate: 0 (sleep only); 0.0002 trims wake-up jitter on a loaded PREEMPT_RT host
-  warmup_s: 0.0003         # s; measured (benchmarks/sleep_penalty.py): a rehearsed plant step 0.3 ms ahead, then a spin, removes the VM's 2-3x wake-up penalty; 0 = sleep to the deadline
-  realtime_priority: 0     # 1..99, 0 = normal; estimate: 80 on a rig (below the CAN IRQ threads at 90 in PREEMPT_RT)
-  cpu_affinity: []         # CPU numbers, [] = all; estimate: pin to an isolated core on a rig (isolcpus)
+  spin_s: 0.0              # s; [0, 0.01] (range: and below frame_s); estimate: 0 (sleep only); 0.0002 trims wake-up jitter on a loaded PREEMPT_RT host
+  warmup_s: 0.0003         # s; [0, 0.01] (range: and below half of frame_s); measured (benchmarks/sleep_penalty.py): a rehearsed plant step 0.3 ms ahead, then a spin, removes the VM's 2-3x wake-up penalty; 0 = sleep to the deadline
+  realtime_priority: 0     # 1..99, 0 = normal; [0, 99] (range: sched(7): SCHED_FIFO priorities 1-99); estimate: 80 on a rig (below the CAN IRQ threads at 90 in PREEMPT_RT)
+  cpu_affinity: []         # CPU numbers, [] = all; [0, 1023] (range: each; CPU_SETSIZE of glibc is 1024); estimate: pin to an isolated core on a rig (isolcpus)
   lock_memory: false       # mlockall; estimate: true on a rig (needs CAP_IPC_LOCK or LimitMEMLOCK=infinity)
   gc_freeze: true          # gc.freeze() after start-up; estimate: keeps full collections out of the frames
-  stats_interval_s: 10.0   # s; estimate: a frame-statistics log line every 10 s
-  status_interval_s: 1.0   # s; one-line live status on stderr every second
-  watchdog_max_overruns: 10  # count per status interval; estimate: above 1 % of frames the loop is not healthy (STATUS=, status line)
+  stats_interval_s: 10.0   # s; [0, 86400] (range: at most one line a day); estimate: a frame-statistics log line every 10 s
+  status_interval_s: 1.0   # s; [0, 86400] (range: at most one line a day); one-line live status on stderr every second
+  watchdog_max_overruns: 10  # count per status interval; [0, 1000000] (range: count); estimate: above 1 % of frames the loop is not healthy (STATUS=, status line)
   watchdog_strict: false   # true = also stop feeding systemd's watchdog while unhealthy; false = the watchdog means liveness only
-  catchup_max_steps: 2     # count; estimate: one extra plant step per frame while behind recovers a 50 % skip rate
-  resync_after_s: 0.1      # s; estimate: after a stall longer than ~6 frames the plant time jumps, states kept
+  catchup_max_steps: 2     # count; [1, 16] (range: 16 steps of 0.1 ms each still fit a 1.6 ms frame); estimate: one extra plant step per frame while behind recovers a 50 % skip rate
+  resync_after_s: 0.1      # s; [0, 3600] (range: an hour); estimate: after a stall longer than ~6 frames the plant time jumps, states kept
 
 belt:
-  compressor_speed_ratio: 1.5   # -; thesis 5.2.1: compressor pulley 1.5 x crank (speed ratio)
-  alternator_speed_ratio: 3.0   # -; thesis 5.2.2: pulley ratio 3
-  pump_speed_ratio: 1.2         # -; estimate: typical HPAS pump pulley (thesis gives none for the pump)
+  compressor_speed_ratio: 1.5   # -; (0, 10] (range: accessory pulleys run 1-3.5 x crank); thesis 5.2.1: compressor pulley 1.5 x crank (speed ratio)
+  alternator_speed_ratio: 3.0   # -; (0, 10] (range: accessory pulleys run 1-3.5 x crank); thesis 5.2.2: pulley ratio 3
+  pump_speed_ratio: 1.2         # -; (0, 10] (range: accessory pulleys run 1-3.5 x crank); estimate: typical HPAS pump pulley (thesis gives none for the pump)
   mode: speed                   # speed | torque; thesis 4.1 drives by speed, Chapter 8 proposes torque
   inertia_enabled: true         # add the device rotors' J dw/dt (thesis Chapter 8)
-  engine_inertia_kg_m2: 0.25    # kg m^2; estimate: crank + flywheel of a 2 L engine, 0.15-0.3 typical
-  speed_filter_s: 0.02          # s; estimate: filtered speed derivative, about two 100 Hz speed samples
-  initial_speed_rpm: 800.0      # rpm; estimate: idle speed, used in torque mode only
+  engine_inertia_kg_m2: 0.25    # kg m^2; (0, 5] (range: a heavy-truck engine with flywheel is 2-4 kg m^2); estimate: crank + flywheel of a 2 L engine, 0.15-0.3 typical
+  speed_filter_s: 0.02          # s; (0, 1] (range: beyond 1 s the derivative no longer follows a gear change); estimate: filtered speed derivative, about two 100 Hz speed samples
+  initial_speed_rpm: 800.0      # rpm; [0, 8000] (range: standstill to a petrol engine's fuel cut); estimate: idle speed, used in torque mode only
   engine:                       # torque mode only: engine_torque_nm is the indicated torque (docs/daemon.md)
     displacement_m3: 2.0e-3     # m^3; [1e-4, 0.02]; estimate: the 2 L engine of engine_inertia_kg_m2
     fmep_constant_bar: 0.97     # bar; [0, 5]; Heywood 1988 eq. 13.15, SI engines 0.845-2 L: fmep = 0.97 + 0.15 n + 0.05 n^2
@@ -61,16 +61,16 @@ inputs:
 bus:
   interface: virtual       # python-can interface: virtual for the demo, socketcan on a rig (docs/daemon.md)
   channel: auxhil          # virtual channel name (vcan0 / can0 with socketcan)
-  bitrate: 500000          # bit/s; estimate: 500 kbit/s powertrain CAN (SocketCAN takes the link's own setting)
+  bitrate: 500000          # bit/s; [1000, 8000000] (range: ISO 11898: classic CAN up to 1 Mbit/s, FD interfaces up to 8); estimate: 500 kbit/s powertrain CAN (SocketCAN takes the link's own setting)
   lin_interface: null      # null = LIN-over-CAN frames share the main bus; an slLIN interface may be separate (docs/lin.md)
   lin_channel: null        # e.g. sllin0 when lin_interface is socketcan
-  drain_max_frames: 512    # count per frame; estimate: 320 k frames/s, above any 1 Mbit/s bus's ~8 k frames/s
-  send_retries: 1          # count; estimate: one immediate retry, then drop (the next cycle sends a fresh value)
-  lost_after_failures: 50  # count; estimate: 50 failed sends in a row (~0.1 s of traffic) = interface lost
-  reopen_backoff_s: 0.1    # s; estimate: first reopen after 0.1 s
-  reopen_backoff_max_s: 5.0  # s; estimate: back off to at most one attempt per 5 s
+  drain_max_frames: 512    # count per frame; [1, 100000] (range: count); estimate: 320 k frames/s, above any 1 Mbit/s bus's ~8 k frames/s
+  send_retries: 1          # count; [0, 100] (range: count); estimate: one immediate retry, then drop (the next cycle sends a fresh value)
+  lost_after_failures: 50  # count; [1, 1000000] (range: count); estimate: 50 failed sends in a row (~0.1 s of traffic) = interface lost
+  reopen_backoff_s: 0.1    # s; [0.001, 3600] (range: an hour at most); estimate: first reopen after 0.1 s
+  reopen_backoff_max_s: 5.0  # s; [0.001, 3600] (range: and >= reopen_backoff_s); estimate: back off to at most one attempt per 5 s
   fd: false                # open the main bus for CAN FD (needed when a mapped message is FD; checked at start)
-  data_bitrate: null       # bit/s CAN FD data phase; null = the interface's default (used only with fd: true)
+  data_bitrate: null       # bit/s CAN FD data phase; [1000, 16000000] (range: CAN FD transceivers: up to 8, some 16 Mbit/s data phase); null = the interface's default (used only with fd: true)
   kwargs: {}               # further python-can keyword arguments of the interface, e.g. {receive_own_messages: true}
 
 # Which frame signal feeds which plant input, and which output feeds which signal (docs/bus.md).
@@ -131,73 +131,73 @@ mapping:
 # gives no numbers ("estimated from pictures", 6.1.3): the geometry below is a
 # typical ~10 cm3/rev HPAS pump; pressures gauge (over the vented reservoir).
 pump:
-  vanes: 10                      # count N; thesis 2.3.2: "usually 10"
-  efficiency: 0.85               # - eta of (4.38); estimate: vane pump overall efficiency 0.8-0.9
-  friction_coefficient: 0.05     # - mu_f of (4.46); thesis 4.3.2: 0.01-0.1 for lubricated steel/steel
-  rotor_radius_m: 0.0215         # m L_1 (also the chamber's semi-minor axis); estimate: ~10 cm3/rev pump
-  chamber_major_radius_m: 0.0245 # m L_2; estimate: 3 mm vane stroke, gives 9.7 cm3/rev with the values here
-  chamber_depth_m: 0.012         # m b_l; estimate: rotor width of a ~10 cm3/rev pump
-  vane_length_m: 0.010           # m L_v radial; estimate: > 3 mm stroke, keeps the vane well in its slit
-  vane_mass_kg: 0.0017           # kg m_v; estimate: steel 7850 kg/m3 x 10 x 12 x 1.8 mm
-  inlet_open_deg: 18.0           # deg phi_1 (second chamber +180); estimate: zero-lap timing for N = 10,
-  inlet_close_deg: 72.0          # deg phi_2;   the seal meets the inlet only while it swells and the
-  outlet_open_deg: 108.0         # deg phi_3;   outlet only while it shrinks (lands = one pitch, 36 deg)
-  outlet_close_deg: 162.0        # deg phi_4
-  port_area_m2: 1.0e-4           # m2 A_b of (4.56) when a seal fully faces a port; estimate: kidney ports in both side plates
-  discharge_coefficient: 0.7     # - C_d of (4.56); estimate: sharp-edged orifice 0.6-0.7
-  oil_density_kg_m3: 870.0       # kg/m3 rho; data sheet: power steering fluid / ATF at 40 C, 850-870
-  oil_bulk_modulus_pa: 1.4e+9    # Pa beta of (4.54); data sheet: mineral hydraulic oil 1.4-1.6 GPa, air-free
-  intake_pressure_bar: 0.0       # bar gauge p_l; estimate: inlet at the vented reservoir (thesis 6.1.3: "typical")
-  cavitation_pressure_bar: -0.95 # bar gauge; estimate: air release near 0.05 bar absolute, the seal floor
-  standby_pressure_bar: 4.0      # bar gauge; estimate: open-centre gear at 8 L/min, wheel released (2-5 typical)
-  boost_torque_nm: [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0]         # Nm |steering torque|; thesis 2.3.1 boost curve [13], estimate
-  boost_pressure_bar: [0.0, 2.0, 8.0, 20.0, 40.0, 70.0, 110.0] # bar assist pressure at those torques; estimate: typical HPAS curve
-  relief_pressure_bar: 100.0     # bar gauge; estimate: HPAS relief valves 90-120 bar
-  flow_limit_l_min: 8.0          # L/min; estimate: HPAS flow-control valves regulate 7-10 L/min
-  bypass_area_m2: 3.0e-6         # m2 ECU bypass valve fully open (thesis 2.3.2); estimate: open at standby it takes 1/3 of the flow
-  valve_time_constant_s: 0.02    # s solenoid lag; estimate: L/R of a small proportional solenoid (thesis 2.3.2: "not instantaneous")
-  inertia_kg_m2: 1.2e-3          # kg m2 rotor + vanes + pulley, range 0-0.1; estimate: 0.5 kg pulley of 130 mm dominates
+  vanes: 10                      # count N; [4, 24] (range: vane pumps have 8-14 vanes, 4 is the fewest that seal two chambers); thesis 2.3.2: "usually 10"
+  efficiency: 0.85               # - eta of (4.38); (0, 1] (range: an efficiency); estimate: vane pump overall efficiency 0.8-0.9
+  friction_coefficient: 0.05     # - mu_f of (4.46); [0, 1] (range: steel on steel, dry, is ~0.6); thesis 4.3.2: 0.01-0.1 for lubricated steel/steel
+  rotor_radius_m: 0.0215         # m L_1 (also the chamber's semi-minor axis); [0.001, 0.2] (range: car and truck steering pumps' rotors 15-40 mm); estimate: ~10 cm3/rev pump
+  chamber_major_radius_m: 0.0245 # m L_2; [0.001, 0.2] (range: and > rotor_radius_m); estimate: 3 mm vane stroke, gives 9.7 cm3/rev with the values here
+  chamber_depth_m: 0.012         # m b_l; [1e-4, 0.2] (range: rotor widths 8-25 mm); estimate: rotor width of a ~10 cm3/rev pump
+  vane_length_m: 0.010           # m L_v radial; [1e-4, 0.2] (range: between the stroke L_2 - L_1 and rotor_radius_m); estimate: > 3 mm stroke, keeps the vane well in its slit
+  vane_mass_kg: 0.0017           # kg m_v; (0, 0.1] (range: a 100 g vane would be a 40 mm steel plate); estimate: steel 7850 kg/m3 x 10 x 12 x 1.8 mm
+  inlet_open_deg: 18.0           # deg phi_1 (second chamber +180); [0, 180] (range: each port of a chamber lies in its half turn); estimate: zero-lap timing for N = 10,
+  inlet_close_deg: 72.0          # deg phi_2; [0, 180];   the seal meets the inlet only while it swells and the
+  outlet_open_deg: 108.0         # deg phi_3; [0, 180];   outlet only while it shrinks (lands = one pitch, 36 deg)
+  outlet_close_deg: 162.0        # deg phi_4; [0, 180]
+  port_area_m2: 1.0e-4           # m2 A_b of (4.56) when a seal fully faces a port; (0, 1e-3] (range: 10 cm^2, larger than the pump's side plate); estimate: kidney ports in both side plates
+  discharge_coefficient: 0.7     # - C_d of (4.56); (0, 1] (range: an orifice's C_d); estimate: sharp-edged orifice 0.6-0.7
+  oil_density_kg_m3: 870.0       # kg/m3 rho; [100, 2000] (range: hydraulic oils 820-900, fire-resistant fluids up to 1300); data sheet: power steering fluid / ATF at 40 C, 850-870
+  oil_bulk_modulus_pa: 1.4e+9    # Pa beta of (4.54); [1e7, 1e11] (range: aerated oil ~0.1 GPa to steel's 160 GPa); data sheet: mineral hydraulic oil 1.4-1.6 GPa, air-free
+  intake_pressure_bar: 0.0       # bar gauge p_l; [-0.9, 0] (range: vented or sucked reservoirs); estimate: inlet at the vented reservoir (thesis 6.1.3: "typical")
+  cavitation_pressure_bar: -0.95 # bar gauge; [-1.01325, 0] (range: vacuum to atmosphere, below intake_pressure_bar); estimate: air release near 0.05 bar absolute, the seal floor
+  standby_pressure_bar: 4.0      # bar gauge; (0, 250] (range: below relief_pressure_bar); estimate: open-centre gear at 8 L/min, wheel released (2-5 typical)
+  boost_torque_nm: [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0]         # Nm |steering torque|; [0, 100] (range: each; a driver's hand torque stays below ~20 Nm); thesis 2.3.1 boost curve [13], estimate
+  boost_pressure_bar: [0.0, 2.0, 8.0, 20.0, 40.0, 70.0, 110.0] # bar assist pressure at those torques; [0, 250] (range: each; passenger-car HPAS relief valves 90-150 bar); estimate: typical HPAS curve
+  relief_pressure_bar: 100.0     # bar gauge; (0, 250] (range: passenger-car HPAS relief valves 90-150 bar); estimate: HPAS relief valves 90-120 bar
+  flow_limit_l_min: 8.0          # L/min; (0, 100] (range: car and truck steering pumps deliver 6-20 L/min); estimate: HPAS flow-control valves regulate 7-10 L/min
+  bypass_area_m2: 3.0e-6         # m2 ECU bypass valve fully open (thesis 2.3.2); [0, 1e-3] (range: as port_area_m2); estimate: open at standby it takes 1/3 of the flow
+  valve_time_constant_s: 0.02    # s solenoid lag; (0, 10] (range: solenoids settle in ms to 0.1 s); estimate: L/R of a small proportional solenoid (thesis 2.3.2: "not instantaneous")
+  inertia_kg_m2: 1.2e-3          # kg m2 rotor + vanes + pulley; [0, 0.1] (range: 0.1 is a 5 kg disc of 400 mm, no auxiliary); estimate: 0.5 kg pulley of 130 mm dominates
   pressure_model: ode            # ode | profile; mil seal pressure from (4.57) or the prescribed profile (4.58)
-  mil_max_angle_step_deg: 1.0    # deg; estimate: 36 substeps per vane pitch resolve the ripple's first harmonics
+  mil_max_angle_step_deg: 1.0    # deg; [0.01, 10] (range: 10 deg is more than a quarter of a vane pitch); estimate: 36 substeps per vane pitch resolve the ripple's first harmonics
 
 # AC swash-plate compressor (thesis 2.1, 4.1, 5.2.1; docs/compressor.md).
 compressor:
-  cylinders: 7                     # -; Sanden SD7V16 class variable compressor: 7 pistons (thesis 2.1.2: 2 to 7)
-  bore_m: 0.0295                   # m; estimate: gives 162 cm^3/rev with the values below, the SD7V16 class (~161 cm^3)
-  pitch_radius_m: 0.038            # m; estimate: piston circle of a 120 mm body compressor
-  max_swash_angle_deg: 24.0        # deg; estimate: 35 mm stroke at r = 38 mm (typical 20-26 deg)
-  clearance_volume_m3: 7.0e-7      # m^3; estimate: 3 % of the 23 cm^3 swept per cylinder (2-5 % typical), docs/compressor.md
+  cylinders: 7                     # -; [1, 12] (range: swash-plate compressors have 5-10 pistons); Sanden SD7V16 class variable compressor: 7 pistons (thesis 2.1.2: 2 to 7)
+  bore_m: 0.0295                   # m; [0.005, 0.1] (range: car AC compressors' bores are 20-40 mm); estimate: gives 162 cm^3/rev with the values below, the SD7V16 class (~161 cm^3)
+  pitch_radius_m: 0.038            # m; [0.005, 0.2] (range: piston circles 30-50 mm); estimate: piston circle of a 120 mm body compressor
+  max_swash_angle_deg: 24.0        # deg; (0, 45] (range: hinges allow 20-26 deg); estimate: 35 mm stroke at r = 38 mm (typical 20-26 deg)
+  clearance_volume_m3: 7.0e-7      # m^3; (0, 1e-5] (range: 10 cm^3, the whole swept volume of a large cylinder); estimate: 3 % of the 23 cm^3 swept per cylinder (2-5 % typical), docs/compressor.md
   pivot: fixed_tdc                 # fixed_tdc | centre; the hinge of a variable compressor keeps TDC at the valve plate; centre = thesis (4.7)
-  piston_mass_kg: 0.08             # kg; estimate: aluminium piston with two slippers
-  friction_coefficient: 0.02       # -; estimate: lubricated slipper on the swash plate (mixed lubrication 0.01-0.05), docs/compressor.md
-  suction_pressure_pa: 300000.0      # Pa abs; R134a saturated at about 1 C evaporating (thesis 4.1.2 range 0.2-2.4 MPa)
-  discharge_pressure_pa: 1700000.0    # Pa abs; R134a saturated at about 60 C condensing (CoolProp), a hot-day high side
-  crankcase_pressure_pa: 300000.0    # Pa abs; GM V7 description: at full demand the valve leaves no crankcase-suction difference
+  piston_mass_kg: 0.08             # kg; [0, 1] (range: aluminium pistons 50-150 g); estimate: aluminium piston with two slippers
+  friction_coefficient: 0.02       # -; [0, 1] (range: steel on steel, dry, is ~0.6); estimate: lubricated slipper on the swash plate (mixed lubrication 0.01-0.05), docs/compressor.md
+  suction_pressure_pa: 300000.0      # Pa abs; (0, 5e6] (range: R744 suction reaches 4 MPa (CoolProp), R134a 0.1-0.6 MPa); R134a saturated at about 1 C evaporating (thesis 4.1.2: 0.2-2.4 MPa)
+  discharge_pressure_pa: 1700000.0    # Pa abs; (0, 1.5e7] (range: R744 high sides reach 13 MPa (CoolProp), R134a's critical point 4.06 MPa); R134a saturated at about 60 C condensing (CoolProp), a hot-day high side
+  crankcase_pressure_pa: 300000.0    # Pa abs; [0, discharge_pressure_pa] (range: between vacuum and the high side); GM V7 description: at full demand the valve leaves no crankcase-suction difference
   refrigerant: R134a               # name in refrigerants below
   refrigerants:
-    R134a: {gamma: 0.9695, C: 22088.0}    # -, Pa (m^3/kg)^gamma; thesis 4.1.2 (auxhil refrigerant-fit R134a gives 0.9657, 22583)
-    R1234yf: {gamma: 0.9455, C: 21240.0}  # -, Pa (m^3/kg)^gamma; fitted: auxhil refrigerant-fit R1234yf --pmin-kpa 200 --pmax-kpa 2400
+    R134a: {gamma: 0.9695, C: 22088.0}    # -, Pa (m^3/kg)^gamma; gamma [0.5, 2] (range: polytropic exponents of vapours 0.9-1.3), C [100, 1e6]; thesis 4.1.2 (auxhil refrigerant-fit R134a gives 0.9657, 22583)
+    R1234yf: {gamma: 0.9455, C: 21240.0}  # -, Pa (m^3/kg)^gamma; gamma [0.5, 2] (range: polytropic exponents of vapours 0.9-1.3), C [100, 1e6]; fitted: auxhil refrigerant-fit R1234yf --pmin-kpa 200 --pmax-kpa 2400
   control: external                # external | internal; thesis 2.1.2 / 4.1.5
-  duty_points: [0.0, 0.2, 0.8, 1.0]       # 0..1; estimate: ECV characteristics act between ~20 % and ~80 % PWM duty
-  stroke_points: [0.03, 0.03, 1.0, 1.0]   # 0..1 of tan(alpha_max); estimate: 3 % minimum stroke keeps oil moving
-  swash_time_constant_s: 0.5       # s; estimate: crankcase pressure settles in about a second (thesis 4.1.5: first order)
-  controller_kp: 0.3               # stroke per unit mass-flow error (share of max); estimate: damping 0.55-0.65 with the lag above
-  controller_ki_per_s: 2.0         # 1/s; estimate: closed loop settles in 2-3 s from idle to 3000 rpm (docs/compressor.md)
-  control_reference_speed_rpm: 1200.0     # rpm at the shaft; estimate: full demand needs full stroke at idle (800 rpm x 1.5)
-  clutch_engage_s: 0.05            # s; estimate: coil current and armature pull-in of an AC clutch, 30-80 ms
-  clutch_torque_capacity_nm: 50.0  # Nm; estimate: static torque of a car AC clutch (40-60 Nm)
-  shaft_inertia_kg_m2: 0.0013      # kg m^2, range (0, 0.1]; estimate: armature plate 0.5 kg at 55 mm plus shaft and swash plate
-  pulley_inertia_kg_m2: 0.003      # kg m^2, range 0-0.1; estimate: 1.2 kg clutch rotor pulley of 120 mm
-  valve_loss_coefficient: 2.0      # -; [0, 20]; estimate: reed valve with its port, zeta 1.5-3 (docs/compressor.md: valve losses)
-  suction_port_area_m2: 9.0e-5     # m^2; [1e-7, 1e-3]; estimate (a 10.7 mm port), fitted: volumetric efficiency falls ~15 points from 1000 to 6000 rpm (docs/compressor.md)
-  discharge_port_area_m2: 1.8e-4   # m^2; [1e-7, 1e-3]; estimate: discharge drop ~4 % of p_r at 6000 rpm (port plus its muffler passage)
-  piston_clearance_m: 6.0e-6       # m; [0, 1e-4]; estimate: radial piston-bore gap 5-15 um of coated aluminium pistons (0 = no blow-by)
-  piston_seal_length_m: 0.02       # m; [1e-3, 0.1]; estimate: piston land below the top, ~2/3 of the piston length
-  vapour_viscosity_pa_s: 1.2e-5    # Pa s; [1e-6, 1e-4]; CoolProp R134a vapour 0-60 C: 1.1-1.4e-5
-  mil_max_step_s: 2.0e-5           # s; estimate: 0.63 deg per step at the 5250 rpm top speed of thesis 5.2.1
-  hil_friction_points: 2           # -; Gauss-Legendre points per frame for the averaged friction
-  torque_table_points: 41          # -; stroke grid of the mean-torque table of the torque limit
-  torque_table_max_speed_rpm: 12000.0     # rpm; 8000 rpm crank x 1.5
+  duty_points: [0.0, 0.2, 0.8, 1.0]       # 0..1; [0, 1] (range: each, a PWM duty); estimate: ECV characteristics act between ~20 % and ~80 % PWM duty
+  stroke_points: [0.03, 0.03, 1.0, 1.0]   # 0..1 of tan(alpha_max); [0, 1] (range: each, a share of the full stroke); estimate: 3 % minimum stroke keeps oil moving
+  swash_time_constant_s: 0.5       # s; (0, 60] (range: crankcase pressure settles within a second or a few); estimate: crankcase pressure settles in about a second (thesis 4.1.5: first order)
+  controller_kp: 0.3               # stroke per unit mass-flow error (share of max); [0, 100] (range: stroke per unit error, beyond 100 a switch); estimate: damping 0.55-0.65 with the lag above
+  controller_ki_per_s: 2.0         # 1/s; [0, 1000] (range: 1/s); estimate: closed loop settles in 2-3 s from idle to 3000 rpm (docs/compressor.md)
+  control_reference_speed_rpm: 1200.0     # rpm at the shaft; (0, 20000] (range: compressor shafts turn below 12000 rpm); estimate: full demand needs full stroke at idle (800 rpm x 1.5)
+  clutch_engage_s: 0.05            # s; (0, 2] (range: AC clutches engage in 30-80 ms); estimate: coil current and armature pull-in of an AC clutch, 30-80 ms
+  clutch_torque_capacity_nm: 50.0  # Nm; (0, 500] (range: car AC clutches hold 40-60 Nm, truck ones ~150); estimate: static torque of a car AC clutch (40-60 Nm)
+  shaft_inertia_kg_m2: 0.0013      # kg m^2; (0, 0.1] (range: 0.1 is a 5 kg disc of 400 mm, no auxiliary); estimate: armature plate 0.5 kg at 55 mm plus shaft and swash plate
+  pulley_inertia_kg_m2: 0.003      # kg m^2; [0, 0.1] (range: 0.1 is a 5 kg disc of 400 mm, no auxiliary); estimate: 1.2 kg clutch rotor pulley of 120 mm
+  valve_loss_coefficient: 2.0      # -; [0, 20] (range: reed valves with ports 1.5-3); estimate: reed valve with its port, zeta 1.5-3 (docs/compressor.md: valve losses)
+  suction_port_area_m2: 9.0e-5     # m^2; [1e-7, 1e-3] (range: 0.36 mm to 36 mm ports); estimate (a 10.7 mm port), fitted: volumetric efficiency falls ~15 points from 1000 to 6000 rpm (docs/compressor.md)
+  discharge_port_area_m2: 1.8e-4   # m^2; [1e-7, 1e-3] (range: 0.36 mm to 36 mm ports); estimate: discharge drop ~4 % of p_r at 6000 rpm (port plus its muffler passage)
+  piston_clearance_m: 6.0e-6       # m; [0, 1e-4] (range: 100 um would be a worn-out piston); estimate: radial piston-bore gap 5-15 um of coated aluminium pistons (0 = no blow-by)
+  piston_seal_length_m: 0.02       # m; [1e-3, 0.1] (range: at most a piston's length); estimate: piston land below the top, ~2/3 of the piston length
+  vapour_viscosity_pa_s: 1.2e-5    # Pa s; [1e-6, 1e-4] (range: refrigerant vapours 1e-5 (CoolProp)); CoolProp R134a vapour 0-60 C: 1.1-1.4e-5
+  mil_max_step_s: 2.0e-5           # s; [1e-7, 1e-3] (range: 1 ms is 30 deg of shaft at 5000 rpm); estimate: 0.63 deg per step at the 5250 rpm top speed of thesis 5.2.1
+  hil_friction_points: 2           # -; [1, 8] (range: count); Gauss-Legendre points per frame for the averaged friction
+  torque_table_points: 41          # -; [3, 1000] (range: count); stroke grid of the mean-torque table of the torque limit
+  torque_table_max_speed_rpm: 12000.0     # rpm; (0, 50000] (range: above any compressor shaft); 8000 rpm crank x 1.5
 
 # Claw-pole alternator (14 V, ~150 A, 12 poles), thesis 4.2 with the corrections in docs/alternator.md.
 # The machine, its diode bridge and the DC-link capacitor; see docs/alternator.md.

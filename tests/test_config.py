@@ -105,7 +105,8 @@ def test_every_kind_of_bad_key_in_one_message() -> None:
     del data["belt"]["colour"]
     data["runtime"]["frame_s"] = 0.0016
     del data["nonsense"]
-    with pytest.raises(ConfigError, match=r"belt.engine_inertia_kg_m2: expected a number > 0, but got -1.0"):
+    expected = r"belt.engine_inertia_kg_m2: expected a number in \(0.0, 5.0\], but got -1.0"
+    with pytest.raises(ConfigError, match=expected):
         config_from_data(data)
 
 

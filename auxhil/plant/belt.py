@@ -56,8 +56,8 @@ class BeltParams:
         c = Checks(self)
         for name in ("compressor_speed_ratio", "alternator_speed_ratio", "pump_speed_ratio"):
             c.in_range(name, 0.0, 10.0, low_open=True)
-        c.positive("engine_inertia_kg_m2")
-        c.positive("speed_filter_s")
+        c.in_range("engine_inertia_kg_m2", 0.0, 5.0, low_open=True)
+        c.in_range("speed_filter_s", 0.0, 1.0, low_open=True)
         c.in_range("initial_speed_rpm", 0.0, 8000.0)
         c.done()
 

@@ -4,10 +4,12 @@ A reload must not let a hostile file touch the daemon, nor a heavy one take
 the frame's time: parsing, checking and building the plant run in a fresh
 interpreter (:func:`main` in a new ``python``: nothing of the daemon's state
 is shared, the frame's interpreter and its GIL are not used) whose address
-space is capped with ``RLIMIT_AS`` (:data:`CHECK_MEMORY_BYTES`) and which is
-killed after :data:`CHECK_TIMEOUT_S`.  The child drops a real-time
-scheduling it inherited from the reload thread before it imports anything:
-it competes with the loop's burners, never with the loop.
+space is capped with ``RLIMIT_AS`` (:data:`CHECK_MEMORY_BYTES`), whose CPU
+time with ``RLIMIT_CPU`` (:data:`CHECK_CPU_S`), and which is killed after
+:data:`CHECK_TIMEOUT_S` on the wall clock.  The child drops a real-time
+scheduling it inherited from the reload thread and lowers its priority
+(:data:`CHILD_NICE`) before it imports anything: on a shared core the loop
+keeps most of the time, a real-time loop all of it.
 
 It hands back the checked :class:`~auxhil.config.Config` and, when asked for
 the plant of a list of devices, the built :class:`~auxhil.plant.plant.Plant`
@@ -26,6 +28,7 @@ from __future__ import annotations
 import copyreg
 import pickle
 import resource
+import signal
 import subprocess
 import sys
 import types
@@ -41,17 +44,26 @@ from auxhil.runtime import pieces
 
 #: address-space limit of the checking process, bytes (the interpreter with numpy needs ~0.5 GiB of it)
 CHECK_MEMORY_BYTES = 2 * 1024**3
-#: longest a check and build may take, s (the shipped file ~0.5 s, the child's start-up ~1 s, a 200 x 50
-#: alternator map ~10 s)
-CHECK_TIMEOUT_S = 60.0
+#: most CPU time a check and build may use, s (``RLIMIT_CPU``; the shipped file ~0.5 s, the child's start-up
+#: ~1 s, a 200 x 50 alternator map ~10 s): a hostile file's endless work is stopped by this
+CHECK_CPU_S = 60
+#: longest a check and build may take on the wall clock, s: a child that waits (a FIFO that is never
+#: written) or gets no CPU on a machine loaded many times over is stopped by this
+CHECK_TIMEOUT_S = 600.0
 
-#: the child's command: leave the reload thread's real-time scheduling (if any) before the imports
+#: niceness the child adds to its own: the loop at normal priority keeps more of a shared core (a nice-5
+#: task gets a third of a nice-0 one's share), and a loaded machine still builds in reasonable time
+CHILD_NICE = 5
+
+#: the child's command: leave the reload thread's real-time scheduling (if any) and yield to the loop (nice)
+#: before the imports
 _CHILD = (
     "import os\n"
     "try:\n"
     "    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))\n"
     "except (AttributeError, OSError):\n"
     "    pass\n"
+    f"os.nice({CHILD_NICE})\n"
     "from auxhil.runtime.isolated import main\n"
     "main()\n"
 )
@@ -92,9 +104,10 @@ def _check_child(request: bytes) -> bytes:
 
     ``("plant", pieces of (config, plant))``, ``("config", config)`` or ``("error", line)``.
     """
-    path, overrides, memory_bytes, devices = pickle.loads(request)
+    path, overrides, memory_bytes, cpu_s, devices = pickle.loads(request)
     try:
         resource.setrlimit(resource.RLIMIT_AS, (memory_bytes, memory_bytes))
+        resource.setrlimit(resource.RLIMIT_CPU, (cpu_s, cpu_s + 1))  # SIGXCPU at the soft limit ends it
         config = load_config(path, overrides)
         built = _built(config, devices)
         reply: tuple[str, Any] = ("config", config) if built is None else ("plant", built)
@@ -114,6 +127,7 @@ def check_isolated(
     *,
     timeout_s: float = CHECK_TIMEOUT_S,
     memory_bytes: int = CHECK_MEMORY_BYTES,
+    cpu_s: int = CHECK_CPU_S,
 ) -> Checked:
     """Load and check in a child process under the limits, and build the plant of ``devices`` there too.
 
@@ -122,7 +136,7 @@ def check_isolated(
     would run the daemon's ``__main__`` again); the request goes in on stdin, the verdict comes back on stdout.
     """
     source = str(path if path is not None else DEFAULT_CONFIG)
-    request = pickle.dumps((path, dict(overrides), memory_bytes, devices))
+    request = pickle.dumps((path, dict(overrides), memory_bytes, cpu_s, devices))
     try:
         done = subprocess.run(
             [sys.executable, "-c", _CHILD], input=request, capture_output=True, timeout=timeout_s, check=False
@@ -133,6 +147,9 @@ def check_isolated(
         ) from err
     except OSError as err:
         raise ConfigError([f"expected to start the checking process, but got {err}"], source) from err
+    if done.returncode == -signal.SIGXCPU:
+        raise ConfigError([f"expected the check to end within {cpu_s} s of CPU time, but it used more (stopped)"],
+                          source)
     try:
         kind, value = pickle.loads(done.stdout)
     except Exception as err:  # the child died before its verdict (killed, out of memory): its output is no pickle
@@ -158,9 +175,10 @@ def load_config_isolated(
     *,
     timeout_s: float = CHECK_TIMEOUT_S,
     memory_bytes: int = CHECK_MEMORY_BYTES,
+    cpu_s: int = CHECK_CPU_S,
 ) -> Config:
     """:func:`auxhil.config.load_config` in a child process under the limits; any failure is a ConfigError."""
-    return check_isolated(path, overrides, None, timeout_s=timeout_s, memory_bytes=memory_bytes).config
+    return check_isolated(path, overrides, None, timeout_s=timeout_s, memory_bytes=memory_bytes, cpu_s=cpu_s).config
 
 
 def main() -> None:

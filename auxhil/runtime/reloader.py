@@ -43,7 +43,7 @@ import numpy as np
 from auxhil.config import Config
 from auxhil.errors import AuxhilError, ConfigError
 from auxhil.plant.plant import Plant, build_plant
-from auxhil.runtime.isolated import CHECK_MEMORY_BYTES, CHECK_TIMEOUT_S, check_isolated
+from auxhil.runtime.isolated import CHECK_CPU_S, CHECK_MEMORY_BYTES, CHECK_TIMEOUT_S, check_isolated
 from auxhil.runtime.realtime import adopt_new_objects
 
 LOG = logging.getLogger(__name__)
@@ -97,8 +97,10 @@ class ReloadLimits:
 
     #: its address space, bytes
     memory_bytes: int = CHECK_MEMORY_BYTES
-    #: its run time (start-up, check and build), s
+    #: its run time on the wall clock (start-up, check and build), s
     timeout_s: float = CHECK_TIMEOUT_S
+    #: its CPU time, s
+    cpu_s: int = CHECK_CPU_S
 
 
 def build_reload(
@@ -114,7 +116,7 @@ def build_reload(
     Refuses what a reload cannot apply.  Builds the plant here only when the child could not.
     """
     checked = check_isolated(
-        path, overrides, devices, timeout_s=limits.timeout_s, memory_bytes=limits.memory_bytes
+        path, overrides, devices, timeout_s=limits.timeout_s, memory_bytes=limits.memory_bytes, cpu_s=limits.cpu_s
     )
     new_config = checked.config
     if new_config.runtime.frame_s != frame_s:

@@ -252,8 +252,10 @@ def test_a_heavy_reload_is_built_in_the_child_while_the_daemon_runs_its_frames(
     [
         # less address space than the child's interpreter needs to start: its allocations fail
         (ReloadLimits(memory_bytes=64 * 1024**2), False, "expected"),
-        # a 200 x 50 map takes seconds to generate: more than the 1 s the child is given
-        (ReloadLimits(timeout_s=1.0), True, "expected the check to end within 1 s"),
+        # a 200 x 50 map takes seconds of CPU to generate: more than the 1 s the child is given
+        (ReloadLimits(cpu_s=1), True, "expected the check to end within 1 s of CPU time, but it used more"),
+        # and more than 1 s on the wall clock
+        (ReloadLimits(timeout_s=1.0), True, "expected the check to end within 1 s, but it did not"),
     ],
 )
 def test_a_reload_beyond_its_memory_or_time_limit_is_refused_in_one_line_and_the_next_one_works(

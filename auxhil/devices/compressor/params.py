@@ -22,7 +22,7 @@ class RefrigerantConstants:
     def __post_init__(self) -> None:
         c = Checks(self)
         c.in_range("gamma", 0.5, 2.0)
-        c.positive("C")
+        c.in_range("C", 100.0, 1e6)
         c.done()
 
 
@@ -105,11 +105,11 @@ class CompressorParams:
         c.in_range("bore_m", 0.005, 0.1)
         c.in_range("pitch_radius_m", 0.005, 0.2)
         c.in_range("max_swash_angle_deg", 0.0, 45.0, low_open=True)
-        c.positive("clearance_volume_m3")
-        c.non_negative("piston_mass_kg")
+        c.in_range("clearance_volume_m3", 0.0, 1e-5, low_open=True)
+        c.in_range("piston_mass_kg", 0.0, 1.0)
         c.in_range("friction_coefficient", 0.0, 1.0)
-        c.positive("suction_pressure_pa")
-        c.positive("discharge_pressure_pa")
+        c.in_range("suction_pressure_pa", 0.0, 5e6, low_open=True)
+        c.in_range("discharge_pressure_pa", 0.0, 1.5e7, low_open=True)
         c.check(
             "discharge_pressure_pa",
             _num(self.discharge_pressure_pa) and _num(self.suction_pressure_pa)
@@ -138,12 +138,12 @@ class CompressorParams:
             len(self.stroke_points) == len(self.duty_points) and all(0.0 <= s <= 1.0 for s in self.stroke_points),
             "one stroke in [0, 1] per duty point",
         )
-        c.positive("swash_time_constant_s")
-        c.non_negative("controller_kp")
-        c.non_negative("controller_ki_per_s")
+        c.in_range("swash_time_constant_s", 0.0, 60.0, low_open=True)
+        c.in_range("controller_kp", 0.0, 100.0)
+        c.in_range("controller_ki_per_s", 0.0, 1000.0)
         c.in_range("control_reference_speed_rpm", 0.0, 20000.0, low_open=True)
-        c.positive("clutch_engage_s")
-        c.positive("clutch_torque_capacity_nm")
+        c.in_range("clutch_engage_s", 0.0, 2.0, low_open=True)
+        c.in_range("clutch_torque_capacity_nm", 0.0, 500.0, low_open=True)
         c.in_range("shaft_inertia_kg_m2", 0.0, MAX_ROTOR_INERTIA_KG_M2, low_open=True)
         c.in_range("pulley_inertia_kg_m2", 0.0, MAX_ROTOR_INERTIA_KG_M2)
         c.in_range("valve_loss_coefficient", 0.0, 20.0)

@@ -16,6 +16,10 @@ from auxhil.params import MAX_ROTOR_INERTIA_KG_M2, Checks
 
 LOG = logging.getLogger(__name__)
 
+#: highest pressure of the steering circuit, bar gauge (physical range: passenger-car HPAS relief valves
+#: 90-150 bar; 250 bar is above any of their gears and hoses)
+MAX_PRESSURE_BAR = 250.0
+
 
 @dataclass(frozen=True)
 class PumpParams:
@@ -98,7 +102,7 @@ class PumpParams:
                 stroke < self.vane_length_m <= self.rotor_radius_m,
                 f"a length between the vane stroke L_2 - L_1 = {stroke:g} m and rotor_radius_m",
             )
-        c.positive("vane_mass_kg")
+        c.in_range("vane_mass_kg", 0.0, 0.1, low_open=True)
         for name in ("inlet_open_deg", "inlet_close_deg", "outlet_open_deg", "outlet_close_deg"):
             c.in_range(name, 0.0, 180.0)
         phis = (self.inlet_open_deg, self.inlet_close_deg, self.outlet_open_deg, self.outlet_close_deg)
@@ -118,7 +122,7 @@ class PumpParams:
                 p1 + 180.0 - p4 >= pitch - 1e-9,
                 f"an angle >= outlet_close_deg + one vane pitch - 180 ({p4 + pitch - 180.0:g} deg)",
             )
-        c.positive("port_area_m2")
+        c.in_range("port_area_m2", 0.0, 1e-3, low_open=True)
         c.in_range("discharge_coefficient", 0.0, 1.0, low_open=True)
         c.in_range("oil_density_kg_m3", 100.0, 2000.0)
         c.in_range("oil_bulk_modulus_pa", 1e7, 1e11)
@@ -130,29 +134,29 @@ class PumpParams:
                 self.cavitation_pressure_bar < self.intake_pressure_bar,
                 "a pressure below intake_pressure_bar",
             )
-        c.in_range("standby_pressure_bar", 0.0, 1000.0, low_open=True)
+        c.in_range("standby_pressure_bar", 0.0, MAX_PRESSURE_BAR, low_open=True)
         c.check(
             "boost_torque_nm",
-            len(self.boost_torque_nm) >= 2 and all(_num(v) and v >= 0 for v in self.boost_torque_nm),
-            "a list of at least 2 torques >= 0",
+            len(self.boost_torque_nm) >= 2 and all(_num(v) and 0 <= v <= 100.0 for v in self.boost_torque_nm),
+            "a list of at least 2 torques in [0, 100]",
         )
         c.increasing("boost_torque_nm")
         c.check(
             "boost_pressure_bar",
             len(self.boost_pressure_bar) == len(self.boost_torque_nm)
-            and all(_num(v) and v >= 0 for v in self.boost_pressure_bar),
-            f"a list of {len(self.boost_torque_nm)} pressures >= 0 (one per boost_torque_nm)",
+            and all(_num(v) and 0 <= v <= MAX_PRESSURE_BAR for v in self.boost_pressure_bar),
+            f"a list of {len(self.boost_torque_nm)} pressures in [0, {MAX_PRESSURE_BAR:g}] (one per boost_torque_nm)",
         )
         c.increasing("boost_pressure_bar", strict=False)
-        c.in_range("relief_pressure_bar", 0.0, 1000.0, low_open=True)
+        c.in_range("relief_pressure_bar", 0.0, MAX_PRESSURE_BAR, low_open=True)
         if _num(self.relief_pressure_bar) and _num(self.standby_pressure_bar):
             c.check(
                 "relief_pressure_bar",
                 self.relief_pressure_bar > self.standby_pressure_bar,
                 "a pressure > standby_pressure_bar",
             )
-        c.in_range("flow_limit_l_min", 0.0, 1000.0, low_open=True)
-        c.non_negative("bypass_area_m2")
+        c.in_range("flow_limit_l_min", 0.0, 100.0, low_open=True)
+        c.in_range("bypass_area_m2", 0.0, 1e-3)
         c.in_range("valve_time_constant_s", 0.0, 10.0, low_open=True)
         c.in_range("inertia_kg_m2", 0.0, MAX_ROTOR_INERTIA_KG_M2)
         c.in_range("mil_max_angle_step_deg", 0.01, 10.0)
