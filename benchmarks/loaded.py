@@ -1,17 +1,31 @@
 """Under load: the daemon for 20 s beside two CPU burners, at normal priority and at SCHED_FIFO 80.
 
-Each run is a fresh child process (``--child PRIORITY``) running the daemon
-with the built-in ECU (drive cycle) on a virtual bus, with
-``runtime.realtime_priority`` set; an observer on the same channel stamps the
-10 ms ``SIM_Torques`` frames.  Two burner processes (``while True``) run at
-normal priority meanwhile, one per core of this 2-core machine.  Runs of the
-two priorities are interleaved (``--runs`` of each) and the medians reported:
-frame compute p99 (and as a share of the 1.6 ms budget), overruns, skipped
-frames, and the ``SIM_Torques`` period (mean, max).  SCHED_FIFO needs root
-or CAP_SYS_NICE (the systemd unit grants it); without it the daemon logs a
-warning and runs at normal priority, which the figures then show.
+Each run is a fresh child process (``--child CASE``) running the daemon with
+the built-in ECU (drive cycle) on a virtual bus; an observer on the same
+channel stamps the 10 ms ``SIM_Torques`` frames.  Two burner processes
+(``while True``) run at normal priority meanwhile, one per core of this
+2-core machine.  The cases (``--cases``, runs interleaved, ``--runs`` of
+each, medians reported):
 
-    .venv/bin/python benchmarks/loaded.py [--seconds 20] [--runs 5] [--burners 2]
+* ``normal``: ``runtime.realtime_priority: 0``;
+* ``fifo``: ``runtime.realtime_priority: 80``;
+* ``fifo_gil_loop``: at 80, with a thread in the daemon that takes the GIL
+  like the control server or the recorder's writer do (1 ms of Python every
+  10 ms), started before the loop: it runs at the loop's priority (what
+  :func:`auxhil.runtime.realtime.apply_realtime` gives every Python thread);
+* ``fifo_gil_normal``: the same thread put back to normal scheduling (what
+  such a thread had before): the burners preempt it while it holds the GIL
+  and the real-time loop waits for it, a priority inversion;
+* ``fifo_reload``: at 80, a SIGHUP-style reload every 4 s (the reload's
+  thread at the loop's priority, its child process at normal priority, nice 5).
+
+Reported per case: frame compute p99 (and as a share of the 1.6 ms budget),
+start lateness max, overruns, skipped frames, the ``SIM_Torques`` period
+(mean, p99, max) and the 1-minute load average.  SCHED_FIFO needs root or
+CAP_SYS_NICE (the systemd unit grants it); without it the daemon logs a
+warning and runs at normal priority, which ``sched`` in the figures shows.
+
+    .venv/bin/python benchmarks/loaded.py [--seconds 20] [--runs 5] [--burners 2] [--cases ...] [--json]
 """
 
 from __future__ import annotations
@@ -24,7 +38,9 @@ import os
 import statistics
 import subprocess
 import sys
+import threading
 import time
+from typing import Any
 
 import can
 
@@ -34,93 +50,135 @@ from auxhil.runtime.daemon import Daemon
 from auxhil.runtime.notify import Notifier
 from auxhil.scenario import load_scenario
 
+CASES = ("normal", "fifo", "fifo_gil_loop", "fifo_gil_normal", "fifo_reload")
+KEYS = ("compute_p99_us", "p99_share_of_budget", "lateness_max_us", "overruns", "skipped",
+        "torques_period_mean_ms", "torques_period_p99_ms", "torques_period_max_ms", "load_1min")
+#: the GIL-taking thread: this long of pure Python every period, s
+GIL_BURST_S = 0.001
+GIL_PERIOD_S = 0.010
+
 
 def burn() -> None:
     while True:
         pass
 
 
-def child(priority: int, seconds: float) -> dict[str, object]:
+def gil_thread(stop: threading.Event, normal: bool) -> None:
+    """Python work in bursts, like a server or a writer thread; ``normal``: back to SCHED_OTHER each burst."""
+    while not stop.is_set():
+        if normal and os.sched_getscheduler(0) != os.SCHED_OTHER:
+            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+        end = time.perf_counter() + GIL_BURST_S
+        x = 0
+        while time.perf_counter() < end:
+            x += 1
+        stop.wait(GIL_PERIOD_S)
+
+
+def child(case: str, seconds: float) -> dict[str, object]:
+    priority = 0 if case == "normal" else 80
     channel = f"loaded-{os.getpid()}"
-    config = load_config(
-        None, {"bus.interface": "virtual", "bus.channel": channel, "runtime.realtime_priority": priority}
-    )
+    overrides = {"bus.interface": "virtual", "bus.channel": channel, "runtime.realtime_priority": priority}
     daemon = Daemon(
-        config, ecu=load_scenario(DRIVE_CYCLE), duration_s=seconds, notifier=Notifier({}), status_stream=None
+        load_config(None, overrides), overrides=overrides, ecu=load_scenario(DRIVE_CYCLE), duration_s=seconds,
+        notifier=Notifier({}), status_stream=None,
     )
     torques = daemon.codec.message("SIM_Torques").frame_id
     observer = can.Bus(interface="virtual", channel=channel)
     stamps: list[float] = []
+    next_reload = [4.0]
 
-    def observe(_tick: int, _now: float) -> None:
+    def observe(_tick: int, now: float) -> None:
         while True:
             m = observer.recv(0.0)
             if m is None:
-                return
+                break
             if m.arbitration_id == torques:
                 stamps.append(m.timestamp)
+        if case == "fifo_reload" and daemon.plant.time_s >= next_reload[0]:
+            next_reload[0] += 4.0
+            daemon.request_reload()
 
     daemon.add_observer(observe)
+    stop = threading.Event()
+    worker = None
+    if case.startswith("fifo_gil"):  # started before the loop, like the control server
+        worker = threading.Thread(target=gil_thread, args=(stop, case == "fifo_gil_normal"), daemon=True)
+        worker.start()
     try:
         result = daemon.run(install_signals=False)
     finally:
+        stop.set()
         observer.shutdown()
     s = result.stats
-    intervals = [(b - a) * 1e3 for a, b in itertools.pairwise(stamps)]
+    intervals = sorted((b - a) * 1e3 for a, b in itertools.pairwise(stamps))
     return {
-        "priority": priority,
+        "case": case,
         "sched": os.sched_getscheduler(0),
         "compute_p99_us": s.compute_p99_us,
         "p99_share_of_budget": s.compute_p99_us / s.budget_us,
+        "lateness_max_us": s.lateness_max_us,
         "overruns": s.overruns,
         "skipped": s.skipped,
         "torques_period_mean_ms": statistics.fmean(intervals) if intervals else None,
-        "torques_period_max_ms": max(intervals) if intervals else None,
+        "torques_period_p99_ms": intervals[int(0.99 * (len(intervals) - 1))] if intervals else None,
+        "torques_period_max_ms": intervals[-1] if intervals else None,
+        "reloads": result.reloads,
         "load_1min": os.getloadavg()[0],
     }
 
 
-def run_child(priority: int, seconds: float) -> dict[str, object]:
+def run_child(case: str, seconds: float) -> dict[str, Any]:
     proc = subprocess.run(
-        [sys.executable, __file__, "--child", str(priority), "--seconds", str(seconds)],
-        capture_output=True, text=True, timeout=seconds * 3 + 60, check=True,
+        [sys.executable, __file__, "--child", case, "--seconds", str(seconds)],
+        capture_output=True, text=True, timeout=seconds * 3 + 120, check=True,
     )
-    return json.loads(proc.stdout.strip().splitlines()[-1])  # type: ignore[no-any-return]
+    result: dict[str, Any] = json.loads(proc.stdout.strip().splitlines()[-1])
+    return result
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seconds", type=float, default=20.0)
-    ap.add_argument("--runs", type=int, default=5, help="runs of each priority, interleaved")
+    ap.add_argument("--runs", type=int, default=5, help="runs of each case, interleaved")
     ap.add_argument("--burners", type=int, default=2, help="CPU-bound processes beside the daemon")
-    ap.add_argument("--priorities", default="0,80", help="comma-separated realtime_priority values")
-    ap.add_argument("--child", type=int, help=argparse.SUPPRESS)
+    ap.add_argument("--cases", default=",".join(CASES), help=f"comma-separated, of {', '.join(CASES)}")
+    ap.add_argument("--json", action="store_true", help="only the JSON summary on stdout")
+    ap.add_argument("--child", choices=CASES, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child is not None:
         sys.stdout.write(json.dumps(child(args.child, args.seconds)) + "\n")
         return 0
-    priorities = [int(p) for p in args.priorities.split(",")]
+    cases = [c for c in args.cases.split(",") if c]
+    unknown = sorted(set(cases) - set(CASES))
+    if unknown:
+        ap.error(f"--cases: expected names of {', '.join(CASES)}, but got {', '.join(unknown)}")
     burners = [multiprocessing.Process(target=burn, daemon=True) for _ in range(args.burners)]
     for b in burners:
         b.start()
     time.sleep(1.0)
-    runs: dict[int, list[dict[str, object]]] = {p: [] for p in priorities}
+    runs: dict[str, list[dict[str, Any]]] = {c: [] for c in cases}
     try:
         for i in range(args.runs):
-            for p in priorities:
-                r = run_child(p, args.seconds)
-                runs[p].append(r)
-                sys.stderr.write(f"run {i + 1} priority {p}: {json.dumps(r)}\n")
+            for c in cases:
+                r = run_child(c, args.seconds)
+                runs[c].append(r)
+                if not args.json:
+                    sys.stderr.write(f"run {i + 1} {c}: {json.dumps(r)}\n")
     finally:
         for b in burners:
             b.terminate()
             b.join()
-    keys = ("compute_p99_us", "p99_share_of_budget", "overruns", "skipped", "torques_period_mean_ms",
-            "torques_period_max_ms", "load_1min")
     medians = {
-        p: {k: statistics.median(float(r[k]) for r in rs if r[k] is not None) for k in keys} for p, rs in runs.items()
+        c: {k: statistics.median(float(r[k]) for r in rs if r[k] is not None) for k in KEYS} for c, rs in runs.items()
     }
-    sys.stdout.write(json.dumps({"runs": args.runs, "seconds": args.seconds, "medians": medians}, indent=2) + "\n")
+    base = medians.get("fifo")
+    ratios = (
+        {c: round(m["compute_p99_us"] / base["compute_p99_us"], 2) for c, m in medians.items()} if base else {}
+    )
+    summary = {"runs": args.runs, "seconds": args.seconds, "burners": args.burners, "medians": medians,
+               "p99_ratio_to_fifo": ratios, "all": runs}
+    sys.stdout.write(json.dumps(summary, indent=None if args.json else 2) + "\n")
     return 0
 
 

@@ -73,7 +73,7 @@ def one_run(a: int, b: int, reload: bool, settle: float, window: float) -> dict[
     overrides = {"bus.interface": "virtual", "bus.channel": channel}
     daemon = Daemon(
         load_config(None, overrides), config_path=path, overrides=overrides, ecu=load_scenario(DRIVE_CYCLE),
-        duration_s=settle + window + 120.0, notifier=Notifier({}), status_stream=None,
+        duration_s=settle + window + 600.0, notifier=Notifier({}), status_stream=None,
     )
     computes: list[float] = []
     state: dict[str, float] = {"start": 0.0, "t0": 0.0, "t1": 0.0, "tick0": 0, "tick1": 0, "ov0": 0, "ov1": 0}

@@ -7,9 +7,9 @@ is shared, the frame's interpreter and its GIL are not used) whose address
 space is capped with ``RLIMIT_AS`` (:data:`CHECK_MEMORY_BYTES`), whose CPU
 time with ``RLIMIT_CPU`` (:data:`CHECK_CPU_S`), and which is killed after
 :data:`CHECK_TIMEOUT_S` on the wall clock.  The child drops a real-time
-scheduling it inherited from the reload thread and lowers its priority
-(:data:`CHILD_NICE`) before it imports anything: on a shared core the loop
-keeps most of the time, a real-time loop all of it.
+scheduling it inherited from the reload thread before it imports anything:
+a real-time loop keeps its core.  It is not niced: at nice 5 on a machine at
+load 9 the 200 x 50 map took more than 2 minutes to build.
 
 It hands back the checked :class:`~auxhil.config.Config` and, when asked for
 the plant of a list of devices, the built :class:`~auxhil.plant.plant.Plant`
@@ -32,7 +32,7 @@ import signal
 import subprocess
 import sys
 import types
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -51,19 +51,13 @@ CHECK_CPU_S = 60
 #: written) or gets no CPU on a machine loaded many times over is stopped by this
 CHECK_TIMEOUT_S = 600.0
 
-#: niceness the child adds to its own: the loop at normal priority keeps more of a shared core (a nice-5
-#: task gets a third of a nice-0 one's share), and a loaded machine still builds in reasonable time
-CHILD_NICE = 5
-
-#: the child's command: leave the reload thread's real-time scheduling (if any) and yield to the loop (nice)
-#: before the imports
+#: the child's command: leave the reload thread's real-time scheduling (if any) before the imports
 _CHILD = (
     "import os\n"
     "try:\n"
     "    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))\n"
     "except (AttributeError, OSError):\n"
     "    pass\n"
-    f"os.nice({CHILD_NICE})\n"
     "from auxhil.runtime.isolated import main\n"
     "main()\n"
 )
@@ -128,25 +122,35 @@ def check_isolated(
     timeout_s: float = CHECK_TIMEOUT_S,
     memory_bytes: int = CHECK_MEMORY_BYTES,
     cpu_s: int = CHECK_CPU_S,
+    started: Callable[[subprocess.Popen[bytes]], None] | None = None,
 ) -> Checked:
     """Load and check in a child process under the limits, and build the plant of ``devices`` there too.
 
-    ``devices``: the names of the caller's plant's devices, in order (None: check only).  Any failure is a
+    ``devices``: the names of the caller's plant's devices, in order (None: check only).  ``started`` is
+    called with the child process once it runs (a caller that stops may kill it).  Any failure is a
     ConfigError.  The child is a fresh interpreter running :func:`main` (not a multiprocessing child, which
     would run the daemon's ``__main__`` again); the request goes in on stdin, the verdict comes back on stdout.
     """
     source = str(path if path is not None else DEFAULT_CONFIG)
     request = pickle.dumps((path, dict(overrides), memory_bytes, cpu_s, devices))
     try:
-        done = subprocess.run(
-            [sys.executable, "-c", _CHILD], input=request, capture_output=True, timeout=timeout_s, check=False
+        proc = subprocess.Popen(
+            [sys.executable, "-c", _CHILD], stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE
         )
-    except subprocess.TimeoutExpired as err:
-        raise ConfigError(
-            [f"expected the check to end within {timeout_s:g} s, but it did not (stopped)"], source
-        ) from err
     except OSError as err:
         raise ConfigError([f"expected to start the checking process, but got {err}"], source) from err
+    with proc:
+        if started is not None:
+            started(proc)
+        try:
+            stdout, _ = proc.communicate(request, timeout=timeout_s)
+        except subprocess.TimeoutExpired as err:
+            proc.kill()
+            proc.communicate()
+            raise ConfigError(
+                [f"expected the check to end within {timeout_s:g} s, but it did not (stopped)"], source
+            ) from err
+    done = subprocess.CompletedProcess(proc.args, proc.returncode, stdout)
     if done.returncode == -signal.SIGXCPU:
         raise ConfigError([f"expected the check to end within {cpu_s} s of CPU time, but it used more (stopped)"],
                           source)

@@ -31,9 +31,10 @@ not applied.
 from __future__ import annotations
 
 import logging
+import subprocess
 import sys
 import threading
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -110,13 +111,15 @@ def build_reload(
     outputs: tuple[str, ...],
     devices: tuple[str, ...] | None = None,
     limits: ReloadLimits = ReloadLimits(),
+    started: Callable[[subprocess.Popen[bytes]], None] | None = None,
 ) -> tuple[Config, Plant]:
     """Read, check and build the parameter file's plant of ``devices`` (in a child process, under ``limits``).
 
     Refuses what a reload cannot apply.  Builds the plant here only when the child could not.
     """
     checked = check_isolated(
-        path, overrides, devices, timeout_s=limits.timeout_s, memory_bytes=limits.memory_bytes, cpu_s=limits.cpu_s
+        path, overrides, devices, timeout_s=limits.timeout_s, memory_bytes=limits.memory_bytes, cpu_s=limits.cpu_s,
+        started=started,
     )
     new_config = checked.config
     if new_config.runtime.frame_s != frame_s:
@@ -159,6 +162,7 @@ class Reloader:
         self._switch = sys.getswitchinterval()
         self._queued = False
         self._devices: tuple[str, ...] | None = None
+        self._child: subprocess.Popen[bytes] | None = None
 
     @property
     def in_progress(self) -> bool:
@@ -185,7 +189,10 @@ class Reloader:
         return True
 
     def close(self) -> None:
-        """Stop waiting for a reload in progress (the daemon stops): join it, restore the switch interval."""
+        """Stop a reload in progress (the daemon stops): kill its child, join it, restore the switch interval."""
+        child = self._child
+        if child is not None and child.poll() is None:
+            child.kill()  # the thread then ends with a refusal
         if self._thread is not None:
             self._thread.join(timeout=10)
             self._thread = None
@@ -208,7 +215,9 @@ class Reloader:
     def _build(self) -> None:
         result: tuple[Config, Plant] | BaseException = RuntimeError("the reload ended without a result")
         try:
-            result = build_reload(self.path, self.overrides, self.frame_s, self.outputs, self._devices, self.limits)
+            result = build_reload(
+                self.path, self.overrides, self.frame_s, self.outputs, self._devices, self.limits, self._started
+            )
             adopt_new_objects()  # the next young collection between frames does not walk the new plant
         # a refused file is an AuxhilError, but a hostile file may make any part of the build fail
         # (RecursionError, MemoryError, a bug): that is a refusal too, the daemon keeps its parameters
@@ -219,12 +228,16 @@ class Reloader:
             with self._lock:
                 self._result = result
 
+    def _started(self, child: subprocess.Popen[bytes]) -> None:
+        self._child = child
+
     def _finish(self, config: Config, plant: Plant) -> Reloaded | None:
         with self._lock:
             result, self._result = self._result, None
         if self._thread is not None:
             self._thread.join()
             self._thread = None
+        self._child = None
         sys.setswitchinterval(self._switch)
         if isinstance(result, BaseException):
             self.refused += 1

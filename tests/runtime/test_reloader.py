@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import subprocess
 import sys
 import threading
 from pathlib import Path
@@ -284,3 +285,21 @@ def test_a_reload_beyond_its_memory_or_time_limit_is_refused_in_one_line_and_the
     reloaded = _reload(reloader, config, plant)
     assert reloaded is not None and reloaded.config.raw["pump"]["efficiency"] == 0.7
     assert reloader.applied == 1
+
+
+def test_closing_in_the_middle_of_a_reload_kills_its_child(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("AUXHIL_CACHE_DIR", str(tmp_path / "cache"))
+    path = write_config(tmp_path / "p.yaml", {"alternator.hil_map_points_a": 200, "alternator.hil_map_points_b": 50})
+    config = load_config(path)
+    plant = _stepped(config, 5)
+    reloader = Reloader(path, {}, FRAME, plant.output_names)
+    children: list[subprocess.Popen[bytes]] = []
+    real = reloader._started
+    monkeypatch.setattr(reloader, "_started", lambda child: (children.append(child), real(child)))
+    reloader.request()
+    assert reloader.poll(config, plant) is None and reloader.in_progress
+    while not children:  # the thread starts the child
+        threading.Event().wait(0.01)
+    reloader.close()  # the daemon stops: the child (seconds of map to go) is killed, not left behind
+    assert children[0].poll() is not None
+    assert not reloader.in_progress
