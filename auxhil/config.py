@@ -58,37 +58,38 @@ DEFAULT_CONFIG = DATA_ROOT / "config" / "default.yaml"
 
 @dataclass(frozen=True)
 class RuntimeParams:
-    #: real-time frame, s (thesis 5.2: the dSPACE step of 1.6 ms)
+    #: real-time frame, s (thesis 5.2: the dSPACE step of 1.6 ms); range [1e-5, 1]
     frame_s: float
-    #: default step of the high-resolution (mil) fidelity, s
+    #: default step of the high-resolution (mil) fidelity, s; range [1e-7, 1e-2]
     mil_step_s: float
     #: what an overrun (frame ending after the next deadline) leads to: skip missed frames, or stop
     overrun_policy: Literal["skip", "stop"]
-    #: busy-wait this long before each deadline instead of sleeping, s (0 = sleep only)
+    #: busy-wait this long before each deadline instead of sleeping, s (0 = sleep only); range [0, 0.01]
     spin_s: float
     #: wake this long before each deadline, rehearse the plant step on scratch results (warm caches)
-    #: and busy-wait the rest, s (0 = no warm-up); see ``auxhil.runtime.loop``
+    #: and busy-wait the rest, s (0 = no warm-up); see ``auxhil.runtime.loop``; range [0, 0.01]
     warmup_s: float
-    #: SCHED_FIFO priority of the daemon, 1..99; 0 = normal scheduling
+    #: SCHED_FIFO priority of the daemon, 1..99; 0 = normal scheduling; range [0, 99]
     realtime_priority: int
-    #: CPUs the daemon is pinned to; empty = all
+    #: CPUs the daemon is pinned to; empty = all; range [0, 8191]
     cpu_affinity: tuple[int, ...]
     #: mlockall(MCL_CURRENT | MCL_FUTURE) so that no page fault hits a frame
     lock_memory: bool
     #: gc.freeze() after start-up, automatic collection off, young generations collected between frames
     gc_freeze: bool
-    #: frame statistics logged every, s (0 = only on exit)
+    #: frame statistics logged every, s (0 = only on exit); range [0, 86400]
     stats_interval_s: float
-    #: one-line live status on stderr every, s (0 = none)
+    #: one-line live status on stderr every, s (0 = none); range [0, 86400]
     status_interval_s: float
     #: most overruns per status interval for the loop to count as healthy (STATUS=, status line), count
+    #: range [0, 1000000] (config/default.yaml gives its source)
     watchdog_max_overruns: int
     #: also withhold sd_notify WATCHDOG=1 while unhealthy (default false: the watchdog means liveness)
     watchdog_strict: bool
     #: plant steps a frame may take when simulated time is behind the wall-clock grid after skipped
-    #: frames, count (1 = never catch up: simulated time falls behind by one frame per skipped frame)
+    #: frames, count (1 = never catch up: simulated time falls behind by one frame per skipped frame); range [1, 16]
     catchup_max_steps: int
-    #: behind by more than this after a stall, simulated time jumps to the wall clock instead, s
+    #: behind by more than this after a stall, simulated time jumps to the wall clock instead, s; range [0, 3600]
     resync_after_s: float
 
     def __post_init__(self) -> None:
@@ -100,8 +101,8 @@ class RuntimeParams:
         c.in_range("warmup_s", 0.0, 0.01)
         c.check("warmup_s", self.warmup_s < 0.5 * self.frame_s, "less than half of frame_s")
         c.in_range("realtime_priority", 0, 99)
-        c.check("cpu_affinity", all(isinstance(v, int) and 0 <= v < 1024 for v in self.cpu_affinity),
-                "CPU numbers in [0, 1023]")
+        c.check("cpu_affinity", all(isinstance(v, int) and 0 <= v <= 8191 for v in self.cpu_affinity),
+                "CPU numbers in [0, 8191]")
         c.in_range("stats_interval_s", 0.0, 86400.0)
         c.in_range("status_interval_s", 0.0, 86400.0)
         c.in_range("watchdog_max_overruns", 0, 1_000_000)

@@ -12,7 +12,9 @@ window: the compute time of every frame that ran (p50, p99, max), the frames
 skipped (the share of the wall-clock grid that did not run) and the
 overruns.  Runs are interleaved (reload, none, and with ``--old DIR`` the
 reload of another tree, e.g. ``git archive main | tar -x -C DIR``, run with
-``PYTHONPATH=DIR``); the medians over ``--runs`` are reported.
+``PYTHONPATH=DIR``), each at every ``--priorities`` value of
+``runtime.realtime_priority`` (0: normal; 80: SCHED_FIFO, needs root or
+CAP_SYS_NICE); the medians over ``--runs`` are reported.
 
     .venv/bin/python benchmarks/reload_bench.py [--map 200 50] [--runs 5] [--old /tmp/reload_old] [--json]
 """
@@ -54,7 +56,7 @@ def heavy_file(folder: Path, a: int, b: int) -> Path:
     return path
 
 
-def one_run(a: int, b: int, reload: bool, settle: float, window: float) -> dict[str, Any]:
+def one_run(a: int, b: int, reload: bool, settle: float, window: float, priority: int) -> dict[str, Any]:
     """In the child: the daemon, a window with or without the heavy reload."""
     # imported here: the tree under test is chosen by the child's PYTHONPATH
     from auxhil.cli.run import DRIVE_CYCLE  # noqa: PLC0415
@@ -70,7 +72,7 @@ def one_run(a: int, b: int, reload: bool, settle: float, window: float) -> dict[
     folder = Path(tempfile.mkdtemp(prefix="reload_bench_"))
     path = heavy_file(folder, a, b)
     channel = f"reload-{os.getpid()}"
-    overrides = {"bus.interface": "virtual", "bus.channel": channel}
+    overrides = {"bus.interface": "virtual", "bus.channel": channel, "runtime.realtime_priority": priority}
     daemon = Daemon(
         load_config(None, overrides), config_path=path, overrides=overrides, ecu=load_scenario(DRIVE_CYCLE),
         duration_s=settle + window + 600.0, notifier=Notifier({}), status_stream=None,
@@ -113,12 +115,12 @@ def one_run(a: int, b: int, reload: bool, settle: float, window: float) -> dict[
     }
 
 
-def run_child(tree: str | None, mode: str, args: argparse.Namespace, cache: str) -> dict[str, Any]:
+def run_child(tree: str | None, mode: str, priority: int, args: argparse.Namespace, cache: str) -> dict[str, Any]:
     env = dict(os.environ, AUXHIL_CACHE_DIR=cache)
     if tree is not None:
         env["PYTHONPATH"] = tree
     cmd = [sys.executable, __file__, "--child", mode, "--map", *map(str, args.map), "--settle", str(args.settle),
-           "--window", str(args.window)]
+           "--window", str(args.window), "--priority", str(priority)]
     # run outside any checkout: ``python -c`` children (the reload's) put the working folder first on sys.path
     done = subprocess.run(
         cmd, capture_output=True, text=True, env=env, timeout=600, check=False, cwd=tempfile.gettempdir()
@@ -136,21 +138,25 @@ def main() -> int:
     ap.add_argument("--settle", type=float, default=2.0, help="s of running before the window")
     ap.add_argument("--window", type=float, default=10.0, help="s of the window without a reload")
     ap.add_argument("--old", help="another tree (PYTHONPATH) whose reload is measured beside this one")
+    ap.add_argument("--priorities", default="0,80", help="runtime.realtime_priority values, comma-separated")
+    ap.add_argument("--priority", type=int, default=0, help=argparse.SUPPRESS)
     ap.add_argument("--json", action="store_true", help="only the JSON summary on stdout")
     ap.add_argument("--child", choices=("reload", "none"), help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child is not None:
-        result = one_run(args.map[0], args.map[1], args.child == "reload", args.settle, args.window)
+        result = one_run(args.map[0], args.map[1], args.child == "reload", args.settle, args.window, args.priority)
         sys.stdout.write(json.dumps(result) + "\n")
         return 0
-    cases: list[tuple[str, str | None, str]] = [("reload", None, "reload"), ("none", None, "none")]
-    if args.old:
-        cases.append(("old_reload", str(Path(args.old).resolve()), "reload"))
-    runs: dict[str, list[dict[str, Any]]] = {name: [] for name, _, _ in cases}
+    cases: list[tuple[str, str | None, str, int]] = []
+    for priority in (int(p) for p in args.priorities.split(",")):
+        cases += [(f"reload_p{priority}", None, "reload", priority), (f"none_p{priority}", None, "none", priority)]
+        if args.old:
+            cases.append((f"old_reload_p{priority}", str(Path(args.old).resolve()), "reload", priority))
+    runs: dict[str, list[dict[str, Any]]] = {name: [] for name, _, _, _ in cases}
     for i in range(args.runs):
-        for name, tree, mode in cases:
+        for name, tree, mode, priority in cases:
             with tempfile.TemporaryDirectory(prefix="reload_bench_cache_") as cache:  # an empty map store
-                r = run_child(tree, mode, args, cache)
+                r = run_child(tree, mode, priority, args, cache)
             runs[name].append(r)
             if not args.json:
                 sys.stderr.write(f"run {i + 1} {name}: {json.dumps(r)}\n")

@@ -33,21 +33,21 @@ from auxhil.signals import RPM_TO_RAD_S
 
 @dataclass(frozen=True)
 class BeltParams:
-    #: compressor speed / crank speed, - (thesis 5.2.1: pulley 1.5 x crank)
+    #: compressor speed / crank speed, - (thesis 5.2.1: pulley 1.5 x crank); range (0, 10]
     compressor_speed_ratio: float
-    #: alternator speed / crank speed, - (thesis 5.2.2: 3)
+    #: alternator speed / crank speed, - (thesis 5.2.2: 3); range (0, 10]
     alternator_speed_ratio: float
-    #: steering pump speed / crank speed, - (thesis Chapter 5: 2)
+    #: steering pump speed / crank speed, - (thesis Chapter 5: 2); range (0, 10]
     pump_speed_ratio: float
     #: ``speed``: driven by engine_speed_rpm; ``torque``: by engine_torque_nm (thesis 8.1)
     mode: Literal["speed", "torque"]
     #: add the device rotors' inertial torque J dw/dt to their shaft torque
     inertia_enabled: bool
-    #: crankshaft, flywheel and engine inertia seen by the belt, kg m^2 (torque mode)
+    #: crankshaft, flywheel and engine inertia seen by the belt, kg m^2 (torque mode); range (0, 5]
     engine_inertia_kg_m2: float
-    #: time constant of the filtered speed derivative, s (speed mode)
+    #: time constant of the filtered speed derivative, s (speed mode); range (0, 1]
     speed_filter_s: float
-    #: crank speed at t = 0 in torque mode, rpm
+    #: crank speed at t = 0 in torque mode, rpm; range [0, 8000]
     initial_speed_rpm: float
     #: friction and rev limiter of the engine in torque mode
     engine: EngineParams

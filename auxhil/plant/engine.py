@@ -35,17 +35,17 @@ _PA_PER_BAR = 1.0e5
 class EngineParams:
     """The ``belt.engine`` section: friction and rev limiter of the torque mode."""
 
-    #: swept volume of the engine, m^3 (four-stroke)
+    #: swept volume of the engine, m^3 (four-stroke); range [1e-4, 0.02]
     displacement_m3: float
-    #: friction mean effective pressure at zero speed, bar
+    #: friction mean effective pressure at zero speed, bar; range [0, 5]
     fmep_constant_bar: float
-    #: its rise per 1000 rpm, bar
+    #: its rise per 1000 rpm, bar; range [0, 2]
     fmep_linear_bar: float
-    #: its rise per (1000 rpm)^2, bar
+    #: its rise per (1000 rpm)^2, bar; range [0, 1]
     fmep_quadratic_bar: float
-    #: crank speed above which the rev limiter cuts fuel, rpm
+    #: crank speed above which the rev limiter cuts fuel, rpm; range [500, 8000]
     rev_limit_rpm: float
-    #: fuel returns below rev_limit_rpm minus this, rpm
+    #: fuel returns below rev_limit_rpm minus this, rpm; range [0, 2000]
     rev_limit_hysteresis_rpm: float
 
     def __post_init__(self) -> None:

@@ -23,25 +23,26 @@ class BusParams:
     interface: str
     #: its channel (``vcan0``, ``can0``, a virtual channel name, a multicast group)
     channel: str
-    #: nominal bit rate, bit/s (passed to interfaces that set it; SocketCAN takes the link's own)
+    #: nominal bit rate, bit/s (passed to interfaces that set it; SocketCAN takes the link's own); range [1000, 8000000]
     bitrate: int
     #: python-can interface carrying the LIN-over-CAN frames; null = they share the main bus
     lin_interface: str | None
     #: its channel (``sllin0``, ...); null when ``lin_interface`` is null
     lin_channel: str | None
-    #: most frames read from one bus in one frame; the rest wait for the next frame, count
+    #: most frames read from one bus in one frame; the rest wait for the next frame, count; range [1, 100000]
     drain_max_frames: int
-    #: immediate re-tries of a failed send within the frame before the message is dropped, count
+    #: immediate re-tries of a failed send within the frame before the message is dropped, count; range [0, 100]
     send_retries: int
-    #: consecutive failed sends or a failed receive after which the interface counts as lost, count
+    #: consecutive failed sends or a failed receive after which the interface counts as lost, count; range [1, 1000000]
     lost_after_failures: int
-    #: first wait before reopening a lost interface, s (doubles after every failed attempt)
+    #: first wait before reopening a lost interface, s (doubles after every failed attempt); range [0.001, 3600]
     reopen_backoff_s: float
-    #: longest wait between reopen attempts, s
+    #: longest wait between reopen attempts, s; range [0.001, 3600]
     reopen_backoff_max_s: float
     #: open the main bus for CAN FD (python-can ``fd=True``); needed when a mapped message is CAN FD
     fd: bool = False
     #: CAN FD data-phase bit rate, bit/s; null = the interface's default (passed only with ``fd``)
+    #: range [1000, 16000000] (config/default.yaml gives its source)
     data_bitrate: int | None = None
     #: further python-can keyword arguments of the interface (``receive_own_messages``, ``sjw_abr``, ...)
     kwargs: Mapping[str, str | int | float | bool | None] = field(default_factory=dict)

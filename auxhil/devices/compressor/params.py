@@ -30,27 +30,27 @@ class RefrigerantConstants:
 class CompressorParams:
     """The ``compressor`` section of the parameter file."""
 
-    #: number of pistons N, -
+    #: number of pistons N, -; range [1, 12]
     cylinders: int
-    #: cylinder bore B, m
+    #: cylinder bore B, m; range [0.005, 0.1]
     bore_m: float
-    #: piston pitch radius r (shaft axis to piston axis), m
+    #: piston pitch radius r (shaft axis to piston axis), m; range [0.005, 0.2]
     pitch_radius_m: float
-    #: largest swash plate angle alpha_max, deg
+    #: largest swash plate angle alpha_max, deg; range (0, 45]
     max_swash_angle_deg: float
-    #: clearance volume per cylinder at top dead centre, m^3 (docs/compressor.md: the clearance)
+    #: clearance volume per cylinder at top dead centre, m^3 (docs/compressor.md: the clearance); range (0, 1e-5]
     clearance_volume_m3: float
     #: ``fixed_tdc``: the hinge keeps the top dead centre for every angle; ``centre``: thesis (4.7)
     pivot: Literal["fixed_tdc", "centre"]
-    #: mass of one piston with its slippers, kg
+    #: mass of one piston with its slippers, kg; range [0, 1]
     piston_mass_kg: float
-    #: slipper-to-plate friction coefficient mu_f of (4.19), - (0 disables friction)
+    #: slipper-to-plate friction coefficient mu_f of (4.19), - (0 disables friction); range [0, 1]
     friction_coefficient: float
-    #: suction (evaporator-side) pressure p_l, Pa absolute
+    #: suction (evaporator-side) pressure p_l, Pa absolute; range (0, 5e6]
     suction_pressure_pa: float
-    #: discharge (condenser-side) pressure p_r, Pa absolute
+    #: discharge (condenser-side) pressure p_r, Pa absolute; range (0, 1.5e7]
     discharge_pressure_pa: float
-    #: crankcase pressure behind the pistons, Pa absolute
+    #: crankcase pressure behind the pistons, Pa absolute; range [0, discharge_pressure_pa]
     crankcase_pressure_pa: float
     #: name of the refrigerant in ``refrigerants``
     refrigerant: str
@@ -58,45 +58,46 @@ class CompressorParams:
     refrigerants: Mapping[str, RefrigerantConstants]
     #: ``external``: ac_duty sets the stroke; ``internal``: mass-flow controller on ac_cooling_demand
     control: Literal["external", "internal"]
-    #: control-valve duty points of the duty -> stroke characteristic, 0..1
+    #: control-valve duty points of the duty -> stroke characteristic, 0..1; range [0, 1]
     duty_points: tuple[float, ...]
-    #: stroke (share of the largest displacement, tan(alpha) / tan(alpha_max)) at the duty points, 0..1
+    #: stroke (share of the largest displacement, tan(alpha) / tan(alpha_max)) at the duty points, 0..1; range [0, 1]
     stroke_points: tuple[float, ...]
-    #: time constant of the swash angle following its command, s
+    #: time constant of the swash angle following its command, s; range (0, 60]
     swash_time_constant_s: float
-    #: internal control: proportional gain, stroke per unit of mass-flow error (share of maximum)
+    #: internal control: proportional gain, stroke per unit of mass-flow error (share of maximum); range [0, 100]
     controller_kp: float
-    #: internal control: integral gain, stroke per second per unit of mass-flow error, 1/s
+    #: internal control: integral gain, stroke per second per unit of mass-flow error, 1/s; range [0, 1000]
     controller_ki_per_s: float
-    #: internal control: compressor shaft speed at which full stroke gives the maximum mass flow, rpm
+    #: internal control: compressor shaft speed at which full stroke gives the maximum mass flow, rpm; range (0, 20000]
     control_reference_speed_rpm: float
-    #: time for the clutch's torque capacity to rise from 0 to full (and fall back), s
+    #: time for the clutch's torque capacity to rise from 0 to full (and fall back), s; range (0, 2]
     clutch_engage_s: float
-    #: torque the fully engaged clutch transmits before it slips, Nm
+    #: torque the fully engaged clutch transmits before it slips, Nm; range (0, 500]
     clutch_torque_capacity_nm: float
-    #: inertia of what the clutch drives (armature, shaft, swash plate), kg m^2
+    #: inertia of what the clutch drives (armature, shaft, swash plate), kg m^2; range (0, 0.1]
     shaft_inertia_kg_m2: float
-    #: inertia of the pulley rotor that always turns with the belt, kg m^2
+    #: inertia of the pulley rotor that always turns with the belt, kg m^2; range [0, 0.1]
     pulley_inertia_kg_m2: float
     #: loss coefficient zeta of a reed valve, dp = zeta rho u^2 / 2 at port velocity u, - (0 = ideal valves)
+    #: range [0, 20] (config/default.yaml gives its source)
     valve_loss_coefficient: float
-    #: flow area of one cylinder's suction port, m^2
+    #: flow area of one cylinder's suction port, m^2; range [1e-7, 1e-3]
     suction_port_area_m2: float
-    #: flow area of one cylinder's discharge port, m^2
+    #: flow area of one cylinder's discharge port, m^2; range [1e-7, 1e-3]
     discharge_port_area_m2: float
-    #: radial gap between piston and bore, m (0 = no blow-by)
+    #: radial gap between piston and bore, m (0 = no blow-by); range [0, 1e-4]
     piston_clearance_m: float
-    #: length of the piston's sealing land, m
+    #: length of the piston's sealing land, m; range [1e-3, 0.1]
     piston_seal_length_m: float
-    #: dynamic viscosity of the refrigerant vapour in the gap, Pa s
+    #: dynamic viscosity of the refrigerant vapour in the gap, Pa s; range [1e-6, 1e-4]
     vapour_viscosity_pa_s: float
-    #: largest step of the mil (in-cycle) model, s
+    #: largest step of the mil (in-cycle) model, s; range [1e-7, 1e-3]
     mil_max_step_s: float
-    #: Gauss-Legendre points per frame for the hil friction average, -
+    #: Gauss-Legendre points per frame for the hil friction average, -; range [1, 8]
     hil_friction_points: int
-    #: stroke points of the mean-torque table used by the torque limit, -
+    #: stroke points of the mean-torque table used by the torque limit, -; range [3, 1000]
     torque_table_points: int
-    #: highest compressor shaft speed of the mean-torque table, rpm
+    #: highest compressor shaft speed of the mean-torque table, rpm; range (0, 50000]
     torque_table_max_speed_rpm: float
 
     def __post_init__(self) -> None:

@@ -23,61 +23,61 @@ MAX_PRESSURE_BAR = 250.0
 
 @dataclass(frozen=True)
 class PumpParams:
-    #: number of vanes N, - (thesis 2.3.2: usually 10); even N puts both chambers in phase
+    #: number of vanes N, - (thesis 2.3.2: usually 10); even N puts both chambers in phase; range [4, 24]
     vanes: int
     #: efficiency eta of (4.38), - in (0, 1]; lumps the losses the model does not resolve
     efficiency: float
-    #: vane/chamber friction coefficient mu_f of (4.46), -; 0 disables friction
+    #: vane/chamber friction coefficient mu_f of (4.46), -; 0 disables friction; range [0, 1]
     friction_coefficient: float
-    #: rotor (vane house) radius L_1, m; also the chamber's semi-minor axis (thesis 4.3.2)
+    #: rotor (vane house) radius L_1, m; also the chamber's semi-minor axis (thesis 4.3.2); range [0.001, 0.2]
     rotor_radius_m: float
-    #: chamber's semi-major axis L_2, m (thesis 4.3.2)
+    #: chamber's semi-major axis L_2, m (thesis 4.3.2); range [0.001, 0.2]
     chamber_major_radius_m: float
-    #: depth b_l of rotor and chamber, m
+    #: depth b_l of rotor and chamber, m; range [1e-4, 0.2]
     chamber_depth_m: float
-    #: radial vane length L_v, m (thesis (4.42))
+    #: radial vane length L_v, m (thesis (4.42)); range [1e-4, 0.2]
     vane_length_m: float
-    #: mass of one vane m_v, kg (thesis (4.46))
+    #: mass of one vane m_v, kg (thesis (4.46)); range (0, 0.1]
     vane_mass_kg: float
-    #: inlet port's leading edge phi_1, deg from the minor axis (the second chamber's ports: +180)
+    #: inlet port's leading edge phi_1, deg from the minor axis (the second chamber's ports: +180); range [0, 180]
     inlet_open_deg: float
-    #: inlet port's trailing edge phi_2, deg
+    #: inlet port's trailing edge phi_2, deg; range [0, 180]
     inlet_close_deg: float
-    #: outlet port's leading edge phi_3, deg
+    #: outlet port's leading edge phi_3, deg; range [0, 180]
     outlet_open_deg: float
-    #: outlet port's trailing edge phi_4, deg
+    #: outlet port's trailing edge phi_4, deg; range [0, 180]
     outlet_close_deg: float
-    #: full opening area A_b of one port to one seal, m^2 (thesis (4.56))
+    #: full opening area A_b of one port to one seal, m^2 (thesis (4.56)); range (0, 1e-3]
     port_area_m2: float
-    #: orifice discharge coefficient C_d, - (thesis (4.56))
+    #: orifice discharge coefficient C_d, - (thesis (4.56)); range (0, 1]
     discharge_coefficient: float
-    #: oil density rho, kg/m^3
+    #: oil density rho, kg/m^3; range [100, 2000]
     oil_density_kg_m3: float
-    #: oil bulk modulus beta, Pa (thesis (4.54))
+    #: oil bulk modulus beta, Pa (thesis (4.54)); range [1e7, 1e11]
     oil_bulk_modulus_pa: float
-    #: intake pressure p_l at the pump inlet, bar gauge (<= 0: the reservoir is vented)
+    #: intake pressure p_l at the pump inlet, bar gauge (<= 0: the reservoir is vented); range [-0.9, 0]
     intake_pressure_bar: float
-    #: lowest pressure a seal can reach (vapour/air release), bar gauge
+    #: lowest pressure a seal can reach (vapour/air release), bar gauge; range [-1.01325, 0]
     cavitation_pressure_bar: float
-    #: discharge pressure with the wheel released, at the regulated flow, bypass closed, bar gauge
+    #: discharge pressure with the wheel released, at the regulated flow, bypass closed, bar gauge; range (0, 250]
     standby_pressure_bar: float
-    #: boost curve abscissa: |steering-wheel torque|, Nm (thesis 2.3.1), strictly increasing
+    #: boost curve abscissa: |steering-wheel torque|, Nm (thesis 2.3.1), strictly increasing; range [0, 100]
     boost_torque_nm: tuple[float, ...]
-    #: boost curve ordinate: assist pressure at those torques, bar, non-decreasing
+    #: boost curve ordinate: assist pressure at those torques, bar, non-decreasing; range [0, 250]
     boost_pressure_bar: tuple[float, ...]
-    #: relief valve setting: the discharge pressure never exceeds it, bar gauge
+    #: relief valve setting: the discharge pressure never exceeds it, bar gauge; range (0, 250]
     relief_pressure_bar: float
-    #: flow-control valve: largest flow let out of the pump, L/min
+    #: flow-control valve: largest flow let out of the pump, L/min; range (0, 100]
     flow_limit_l_min: float
-    #: area of the ECU bypass valve when fully open (duty 0), m^2 (thesis 2.3.2)
+    #: area of the ECU bypass valve when fully open (duty 0), m^2 (thesis 2.3.2); range [0, 1e-3]
     bypass_area_m2: float
-    #: time constant of the bypass solenoid's first-order lag, s (thesis 2.3.2)
+    #: time constant of the bypass solenoid's first-order lag, s (thesis 2.3.2); range (0, 10]
     valve_time_constant_s: float
-    #: rotor, vanes and pulley, kg m^2 (belt inertia term)
+    #: rotor, vanes and pulley, kg m^2 (belt inertia term); range [0, 0.1]
     inertia_kg_m2: float
     #: mil seal pressures: ``ode`` = (4.57) per seal, ``profile`` = the prescribed profile (4.58)
     pressure_model: Literal["ode", "profile"]
-    #: mil: largest rotor angle advanced per internal substep, deg
+    #: mil: largest rotor angle advanced per internal substep, deg; range [0.01, 10]
     mil_max_angle_step_deg: float
 
     def __post_init__(self) -> None:
