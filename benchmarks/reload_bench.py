@@ -14,7 +14,8 @@ overruns.  Runs are interleaved (reload, none, and with ``--old DIR`` the
 reload of another tree, e.g. ``git archive main | tar -x -C DIR``, run with
 ``PYTHONPATH=DIR``), each at every ``--priorities`` value of
 ``runtime.realtime_priority`` (0: normal; 80: SCHED_FIFO, needs root or
-CAP_SYS_NICE); the medians over ``--runs`` are reported.
+CAP_SYS_NICE), and with ``--nices`` at each niceness of this tree's reload
+child; the medians over ``--runs`` are reported.
 
     .venv/bin/python benchmarks/reload_bench.py [--map 200 50] [--runs 5] [--old /tmp/reload_old] [--json]
 """
@@ -56,7 +57,9 @@ def heavy_file(folder: Path, a: int, b: int) -> Path:
     return path
 
 
-def one_run(a: int, b: int, reload: bool, settle: float, window: float, priority: int) -> dict[str, Any]:
+def one_run(
+    a: int, b: int, reload: bool, settle: float, window: float, priority: int, nice: int | None
+) -> dict[str, Any]:
     """In the child: the daemon, a window with or without the heavy reload."""
     # imported here: the tree under test is chosen by the child's PYTHONPATH
     from auxhil.cli.run import DRIVE_CYCLE  # noqa: PLC0415
@@ -97,6 +100,10 @@ def one_run(a: int, b: int, reload: bool, settle: float, window: float, priority
             state.update(t1=now, tick1=tick, ov1=stats.overruns)
             daemon.loop.request_stop()
 
+    if nice is not None:  # this tree's reload child niceness (the old tree has none)
+        from auxhil.runtime.reloader import ReloadLimits  # noqa: PLC0415
+
+        daemon.reloader.limits = ReloadLimits(nice=nice)
     daemon.add_observer(watch)
     daemon.run(install_signals=False)
     grid = max(1, int(state["tick1"] - state["tick0"]))
@@ -115,12 +122,16 @@ def one_run(a: int, b: int, reload: bool, settle: float, window: float, priority
     }
 
 
-def run_child(tree: str | None, mode: str, priority: int, args: argparse.Namespace, cache: str) -> dict[str, Any]:
+def run_child(
+    tree: str | None, mode: str, priority: int, nice: int | None, args: argparse.Namespace, cache: str
+) -> dict[str, Any]:
     env = dict(os.environ, AUXHIL_CACHE_DIR=cache)
     if tree is not None:
         env["PYTHONPATH"] = tree
     cmd = [sys.executable, __file__, "--child", mode, "--map", *map(str, args.map), "--settle", str(args.settle),
            "--window", str(args.window), "--priority", str(priority)]
+    if nice is not None:
+        cmd += ["--nice", str(nice)]
     # run outside any checkout: ``python -c`` children (the reload's) put the working folder first on sys.path
     done = subprocess.run(
         cmd, capture_output=True, text=True, env=env, timeout=600, check=False, cwd=tempfile.gettempdir()
@@ -140,23 +151,31 @@ def main() -> int:
     ap.add_argument("--old", help="another tree (PYTHONPATH) whose reload is measured beside this one")
     ap.add_argument("--priorities", default="0,80", help="runtime.realtime_priority values, comma-separated")
     ap.add_argument("--priority", type=int, default=0, help=argparse.SUPPRESS)
+    ap.add_argument("--nices", default="", help="this tree's reload child niceness values to compare, e.g. 0,5")
+    ap.add_argument("--nice", type=int, default=None, help=argparse.SUPPRESS)
     ap.add_argument("--json", action="store_true", help="only the JSON summary on stdout")
     ap.add_argument("--child", choices=("reload", "none"), help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child is not None:
-        result = one_run(args.map[0], args.map[1], args.child == "reload", args.settle, args.window, args.priority)
+        result = one_run(
+            args.map[0], args.map[1], args.child == "reload", args.settle, args.window, args.priority, args.nice
+        )
         sys.stdout.write(json.dumps(result) + "\n")
         return 0
-    cases: list[tuple[str, str | None, str, int]] = []
+    cases: list[tuple[str, str | None, str, int, int | None]] = []
+    nices: list[int | None] = [int(n) for n in args.nices.split(",") if n] or [None]
     for priority in (int(p) for p in args.priorities.split(",")):
-        cases += [(f"reload_p{priority}", None, "reload", priority), (f"none_p{priority}", None, "none", priority)]
+        for nice in nices:
+            name = f"reload_p{priority}" + ("" if nice is None else f"_nice{nice}")
+            cases.append((name, None, "reload", priority, nice))
+        cases.append((f"none_p{priority}", None, "none", priority, None))
         if args.old:
-            cases.append((f"old_reload_p{priority}", str(Path(args.old).resolve()), "reload", priority))
-    runs: dict[str, list[dict[str, Any]]] = {name: [] for name, _, _, _ in cases}
+            cases.append((f"old_reload_p{priority}", str(Path(args.old).resolve()), "reload", priority, None))
+    runs: dict[str, list[dict[str, Any]]] = {name: [] for name, *_ in cases}
     for i in range(args.runs):
-        for name, tree, mode, priority in cases:
+        for name, tree, mode, priority, nice in cases:
             with tempfile.TemporaryDirectory(prefix="reload_bench_cache_") as cache:  # an empty map store
-                r = run_child(tree, mode, priority, args, cache)
+                r = run_child(tree, mode, priority, nice, args, cache)
             runs[name].append(r)
             if not args.json:
                 sys.stderr.write(f"run {i + 1} {name}: {json.dumps(r)}\n")

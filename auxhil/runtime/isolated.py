@@ -7,9 +7,10 @@ is shared, the frame's interpreter and its GIL are not used) whose address
 space is capped with ``RLIMIT_AS`` (:data:`CHECK_MEMORY_BYTES`), whose CPU
 time with ``RLIMIT_CPU`` (:data:`CHECK_CPU_S`), and which is killed after
 :data:`CHECK_TIMEOUT_S` on the wall clock.  The child drops a real-time
-scheduling it inherited from the reload thread before it imports anything:
-a real-time loop keeps its core.  It is not niced: at nice 5 on a machine at
-load 9 the 200 x 50 map took more than 2 minutes to build.
+scheduling it inherited from the reload thread before it imports anything
+(a real-time loop keeps its core) and is niced by :data:`CHILD_NICE` (a
+loop at normal priority keeps most of a shared core; the reload is not
+urgent, and its CPU-time limit does not depend on how long it waits).
 
 It hands back the checked :class:`~auxhil.config.Config` and, when asked for
 the plant of a list of devices, the built :class:`~auxhil.plant.plant.Plant`
@@ -51,16 +52,22 @@ CHECK_CPU_S = 60
 #: written) or gets no CPU on a machine loaded many times over is stopped by this
 CHECK_TIMEOUT_S = 600.0
 
-#: the child's command: leave the reload thread's real-time scheduling (if any) before the imports
-_CHILD = (
-    "import os\n"
-    "try:\n"
-    "    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))\n"
-    "except (AttributeError, OSError):\n"
-    "    pass\n"
-    "from auxhil.runtime.isolated import main\n"
-    "main()\n"
-)
+#: niceness the child adds to the daemon's: a nice-5 task gets a third of a nice-0 one's share of a core
+CHILD_NICE = 5
+
+
+def _child_command(nice: int) -> str:
+    """The child's program: leave a real-time scheduling (of the reload thread) and be nice before the imports."""
+    return (
+        "import os\n"
+        "try:\n"
+        "    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))\n"
+        "except (AttributeError, OSError):\n"
+        "    pass\n"
+        f"os.nice({int(nice)})\n"
+        "from auxhil.runtime.isolated import main\n"
+        "main()\n"
+    )
 
 
 @dataclass(frozen=True)
@@ -122,6 +129,7 @@ def check_isolated(
     timeout_s: float = CHECK_TIMEOUT_S,
     memory_bytes: int = CHECK_MEMORY_BYTES,
     cpu_s: int = CHECK_CPU_S,
+    nice: int = CHILD_NICE,
     started: Callable[[subprocess.Popen[bytes]], None] | None = None,
 ) -> Checked:
     """Load and check in a child process under the limits, and build the plant of ``devices`` there too.
@@ -135,7 +143,8 @@ def check_isolated(
     request = pickle.dumps((path, dict(overrides), memory_bytes, cpu_s, devices))
     try:
         proc = subprocess.Popen(
-            [sys.executable, "-c", _CHILD], stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE
+            [sys.executable, "-c", _child_command(nice)],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
         )
     except OSError as err:
         raise ConfigError([f"expected to start the checking process, but got {err}"], source) from err

@@ -44,7 +44,7 @@ import numpy as np
 from auxhil.config import Config
 from auxhil.errors import AuxhilError, ConfigError
 from auxhil.plant.plant import Plant, build_plant
-from auxhil.runtime.isolated import CHECK_CPU_S, CHECK_MEMORY_BYTES, CHECK_TIMEOUT_S, check_isolated
+from auxhil.runtime.isolated import CHECK_CPU_S, CHECK_MEMORY_BYTES, CHECK_TIMEOUT_S, CHILD_NICE, check_isolated
 from auxhil.runtime.realtime import adopt_new_objects
 
 LOG = logging.getLogger(__name__)
@@ -102,6 +102,8 @@ class ReloadLimits:
     timeout_s: float = CHECK_TIMEOUT_S
     #: its CPU time, s
     cpu_s: int = CHECK_CPU_S
+    #: its niceness above the daemon's
+    nice: int = CHILD_NICE
 
 
 def build_reload(
@@ -119,7 +121,7 @@ def build_reload(
     """
     checked = check_isolated(
         path, overrides, devices, timeout_s=limits.timeout_s, memory_bytes=limits.memory_bytes, cpu_s=limits.cpu_s,
-        started=started,
+        nice=limits.nice, started=started,
     )
     new_config = checked.config
     if new_config.runtime.frame_s != frame_s:
