@@ -303,3 +303,19 @@ def test_closing_in_the_middle_of_a_reload_kills_its_child(tmp_path: Path, monke
     reloader.close()  # the daemon stops: the child (seconds of map to go) is killed, not left behind
     assert children[0].poll() is not None
     assert not reloader.in_progress
+
+
+def test_a_pump_inertia_of_1e308_is_refused_at_reload_in_one_line(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    path = write_config(tmp_path / "p.yaml")
+    config = load_config(path)
+    plant = _stepped(config, 5)
+    reloader = Reloader(path, {}, FRAME, plant.output_names)
+    write_config(path, {"pump.inertia_kg_m2": 1e308})
+    with caplog.at_level(logging.ERROR, logger="auxhil.runtime.reloader"):
+        assert _reload(reloader, config, plant) is None
+    lines = [r.getMessage() for r in caplog.records if r.levelno >= logging.ERROR]
+    assert len(lines) == 1 and "\n" not in lines[0]
+    assert "pump.inertia_kg_m2: expected a number in [0.0, 0.1], but got 1e+308" in lines[0]
+    assert (reloader.applied, reloader.refused) == (0, 1)
