@@ -8,9 +8,8 @@ space is capped with ``RLIMIT_AS`` (:data:`CHECK_MEMORY_BYTES`), whose CPU
 time with ``RLIMIT_CPU`` (:data:`CHECK_CPU_S`), and which is killed after
 :data:`CHECK_TIMEOUT_S` on the wall clock.  The child drops a real-time
 scheduling it inherited from the reload thread before it imports anything
-(a real-time loop keeps its core) and is niced by :data:`CHILD_NICE` (a
-loop at normal priority keeps most of a shared core; the reload is not
-urgent, and its CPU-time limit does not depend on how long it waits).
+(a real-time loop keeps its core); it may be niced (``nice``, default
+:data:`CHILD_NICE`).
 
 It hands back the checked :class:`~auxhil.config.Config` and, when asked for
 the plant of a list of devices, the built :class:`~auxhil.plant.plant.Plant`
@@ -52,8 +51,10 @@ CHECK_CPU_S = 60
 #: written) or gets no CPU on a machine loaded many times over is stopped by this
 CHECK_TIMEOUT_S = 600.0
 
-#: niceness the child adds to the daemon's: a nice-5 task gets a third of a nice-0 one's share of a core
-CHILD_NICE = 5
+#: niceness the child adds to the daemon's.  0: at normal priority on a machine at load 11 a nice-5 child
+#: took 1.8 times as long for a 200 x 50 map (180 s) for 63 % skipped frames against 71 % at nice 0
+#: (benchmarks/reload_bench.py --nices 0,5), and a plain reload took more than 30 s
+CHILD_NICE = 0
 
 
 def _child_command(nice: int) -> str:
@@ -87,9 +88,10 @@ def _mapping_proxy(data: dict[Any, Any]) -> types.MappingProxyType[Any, Any]:
 copyreg.pickle(types.MappingProxyType, lambda m: (_mapping_proxy, (dict(m),)))
 
 
-def _built(config: Config, devices: tuple[str, ...] | None) -> list[bytes] | None:
-    """``(config, plant)`` in pieces, or None when ``devices`` were not asked for or are not what is built here."""
-    if devices is None:
+def _built(config: Config, devices: tuple[str, ...] | None, frame_s: float | None) -> list[bytes] | None:
+    """``(config, plant)`` in pieces, or None when ``devices`` were not asked for or are not what is built here
+    (or the file changes the frame: the caller refuses it, no need to build)."""
+    if devices is None or (frame_s is not None and config.runtime.frame_s != frame_s):
         return None
     plant = build_plant(config, "hil")
     if tuple(d.name for d in plant.devices) != devices:
@@ -105,12 +107,12 @@ def _check_child(request: bytes) -> bytes:
 
     ``("plant", pieces of (config, plant))``, ``("config", config)`` or ``("error", line)``.
     """
-    path, overrides, memory_bytes, cpu_s, devices = pickle.loads(request)
+    path, overrides, memory_bytes, cpu_s, devices, frame_s = pickle.loads(request)
     try:
         resource.setrlimit(resource.RLIMIT_AS, (memory_bytes, memory_bytes))
         resource.setrlimit(resource.RLIMIT_CPU, (cpu_s, cpu_s + 1))  # SIGXCPU at the soft limit ends it
         config = load_config(path, overrides)
-        built = _built(config, devices)
+        built = _built(config, devices, frame_s)
         reply: tuple[str, Any] = ("config", config) if built is None else ("plant", built)
     except AuxhilError as err:
         reply = ("error", str(err))
@@ -130,17 +132,19 @@ def check_isolated(
     memory_bytes: int = CHECK_MEMORY_BYTES,
     cpu_s: int = CHECK_CPU_S,
     nice: int = CHILD_NICE,
+    frame_s: float | None = None,
     started: Callable[[subprocess.Popen[bytes]], None] | None = None,
 ) -> Checked:
     """Load and check in a child process under the limits, and build the plant of ``devices`` there too.
 
-    ``devices``: the names of the caller's plant's devices, in order (None: check only).  ``started`` is
+    ``devices``: the names of the caller's plant's devices, in order (None: check only); ``frame_s``: build
+    only a file that keeps this frame (None: any).  ``started`` is
     called with the child process once it runs (a caller that stops may kill it).  Any failure is a
     ConfigError.  The child is a fresh interpreter running :func:`main` (not a multiprocessing child, which
     would run the daemon's ``__main__`` again); the request goes in on stdin, the verdict comes back on stdout.
     """
     source = str(path if path is not None else DEFAULT_CONFIG)
-    request = pickle.dumps((path, dict(overrides), memory_bytes, cpu_s, devices))
+    request = pickle.dumps((path, dict(overrides), memory_bytes, cpu_s, devices, frame_s))
     try:
         proc = subprocess.Popen(
             [sys.executable, "-c", _child_command(nice)],

@@ -121,7 +121,7 @@ def build_reload(
     """
     checked = check_isolated(
         path, overrides, devices, timeout_s=limits.timeout_s, memory_bytes=limits.memory_bytes, cpu_s=limits.cpu_s,
-        nice=limits.nice, started=started,
+        nice=limits.nice, frame_s=frame_s, started=started,
     )
     new_config = checked.config
     if new_config.runtime.frame_s != frame_s:
