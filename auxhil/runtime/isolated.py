@@ -51,9 +51,9 @@ CHECK_CPU_S = 60
 #: written) or gets no CPU on a machine loaded many times over is stopped by this
 CHECK_TIMEOUT_S = 600.0
 
-#: niceness the child adds to the daemon's.  0: at normal priority on a machine at load 11 a nice-5 child
-#: took 1.8 times as long for a 200 x 50 map (180 s) for 63 % skipped frames against 71 % at nice 0
-#: (benchmarks/reload_bench.py --nices 0,5), and a plain reload took more than 30 s
+#: niceness the child adds to the daemon's.  0: at normal priority on a machine at load 11-17 a nice-5 child
+#: took twice as long for a 200 x 50 map (200 s) for 63 % of the frames skipped against 72 % at nice 0
+#: (benchmarks/reload_bench.py --nices 0,5, medians of 3), and a plain reload took more than 30 s
 CHILD_NICE = 0
 
 

@@ -17,8 +17,9 @@ states of the old one (:func:`transfer_state`), handed to the daemon as
 :class:`Reloaded`.
 
 Whatever a build raises (a refused file, but also a RecursionError or
-MemoryError from a hostile one, a child killed at its memory or time limit) ends as a refusal: the old parameters stay,
-the switch interval is restored and the next SIGHUP reloads again.  A SIGHUP
+MemoryError from a hostile one, a child killed at its memory or time
+limit) ends as a refusal: the old parameters stay, the switch interval is
+restored and the next SIGHUP reloads again.  A SIGHUP
 that arrives while a reload builds is queued (one): it starts when the
 running one is taken over, so the newest file is always read.
 
