@@ -128,10 +128,17 @@ def child(case: str, seconds: float) -> dict[str, object]:
     }
 
 
+def _fifo_80() -> None:
+    os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(80))
+
+
 def run_child(case: str, seconds: float) -> dict[str, Any]:
+    # a real-time case runs at its priority from the start: on a machine loaded many times over the child's
+    # imports and plant build would otherwise take minutes (the daemon applies the same priority again)
     proc = subprocess.run(
         [sys.executable, __file__, "--child", case, "--seconds", str(seconds)],
-        capture_output=True, text=True, timeout=seconds * 3 + 120, check=True,
+        capture_output=True, text=True, timeout=seconds * 3 + 600, check=True,
+        preexec_fn=None if case == "normal" else _fifo_80,  # this process runs no threads: preexec_fn is safe
     )
     result: dict[str, Any] = json.loads(proc.stdout.strip().splitlines()[-1])
     return result
