@@ -22,6 +22,8 @@ import pickle
 import types
 from typing import Any
 
+from auxhil.errors import AuxhilError
+
 #: a tuple or list with this many items or more is a piece of its own
 PIECE_ITEMS = 16
 
@@ -49,7 +51,7 @@ class _Pickler(pickle.Pickler):
         return number
 
 
-class _CycleError(Exception):
+class _CycleError(AuxhilError):
     """The graph holds a cycle through a cut object: it goes as one piece."""
 
 
