@@ -35,21 +35,21 @@ _new_tuple = tuple.__new__
 
 @dataclass(frozen=True)
 class BeltParams:
-    #: compressor speed / crank speed, - (thesis 5.2.1: pulley 1.5 x crank)
+    #: compressor speed / crank speed, - (thesis 5.2.1: pulley 1.5 x crank); range (0, 10]
     compressor_speed_ratio: float
-    #: alternator speed / crank speed, - (thesis 5.2.2: 3)
+    #: alternator speed / crank speed, - (thesis 5.2.2: 3); range (0, 10]
     alternator_speed_ratio: float
-    #: steering pump speed / crank speed, - (thesis Chapter 5: 2)
+    #: steering pump speed / crank speed, - (thesis Chapter 5: 2); range (0, 10]
     pump_speed_ratio: float
     #: ``speed``: driven by engine_speed_rpm; ``torque``: by engine_torque_nm (thesis 8.1)
     mode: Literal["speed", "torque"]
     #: add the device rotors' inertial torque J dw/dt to their shaft torque
     inertia_enabled: bool
-    #: crankshaft, flywheel and engine inertia seen by the belt, kg m^2 (torque mode)
+    #: crankshaft, flywheel and engine inertia seen by the belt, kg m^2 (torque mode); range (0, 5]
     engine_inertia_kg_m2: float
-    #: time constant of the filtered speed derivative, s (speed mode)
+    #: time constant of the filtered speed derivative, s (speed mode); range (0, 1]
     speed_filter_s: float
-    #: crank speed at t = 0 in torque mode, rpm
+    #: crank speed at t = 0 in torque mode, rpm; range [0, 8000]
     initial_speed_rpm: float
     #: friction and rev limiter of the engine in torque mode
     engine: EngineParams
@@ -58,8 +58,8 @@ class BeltParams:
         c = Checks(self)
         for name in ("compressor_speed_ratio", "alternator_speed_ratio", "pump_speed_ratio"):
             c.in_range(name, 0.0, 10.0, low_open=True)
-        c.positive("engine_inertia_kg_m2")
-        c.positive("speed_filter_s")
+        c.in_range("engine_inertia_kg_m2", 0.0, 5.0, low_open=True)
+        c.in_range("speed_filter_s", 0.0, 1.0, low_open=True)
         c.in_range("initial_speed_rpm", 0.0, 8000.0)
         c.done()
 
