@@ -132,7 +132,13 @@ class Page:
             self.page.wait_for_selector("body[data-ready]", timeout=15000)
 
     def value(self, name: str) -> float:
-        text = self.page.locator(f'[data-signal="{name}"]').first.text_content() or ""
+        """The displayed number; a page shows "-" until its first values arrive, so that is waited out (5 s)."""
+        locator = self.page.locator(f'[data-signal="{name}"]').first
+        end = time.monotonic() + 5.0
+        text = locator.text_content() or ""
+        while text in ("", "-") and time.monotonic() < end:
+            time.sleep(0.05)
+            text = locator.text_content() or ""
         return float(text.split(" ")[0])
 
 
