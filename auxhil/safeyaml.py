@@ -20,6 +20,7 @@ plain data is ever constructed.  :func:`quote` gives the short, bounded
 
 from __future__ import annotations
 
+import re
 import reprlib
 from pathlib import Path
 from typing import Any
@@ -82,6 +83,15 @@ class LimitedLoader(yaml.SafeLoader):
         finally:
             self._depth -= 1
 
+
+
+# YAML 1.1 (PyYAML) reads 1e-3, 1E6 and 1.0e308 as strings: a float needs a dot and a signed exponent
+# there. Parameter files and --set values write numbers as YAML 1.2 and JSON do, so those are floats too.
+LimitedLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
 
 def expanded_nodes(root: Node, limit: int = MAX_NODES) -> int:
     """Nodes under ``root`` with every alias expanded (stops counting above ``limit``)."""

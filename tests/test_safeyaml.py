@@ -105,3 +105,20 @@ def test_quote_bounds_huge_and_deep_values() -> None:
     assert len(quote(deep)) <= 80
     assert len(quote("y" * 10**6)) <= 80
     assert quote(12) == "12"
+
+
+@pytest.mark.parametrize(("text", "value"), [("1e308", 1e308), ("1.0e308", 1e308), ("2E-3", 2e-3), ("-1e3", -1e3),
+                                             (".5e3", 500.0), ("3.8e-4", 3.8e-4)])
+def test_exponent_numbers_are_floats_as_in_yaml_1_2(text: str, value: float) -> None:
+    """PyYAML's YAML 1.1 reads ``1e308`` as a string; a parameter file or ``--set`` means the number."""
+    assert load_text(f"x: {text}", "t") == {"x": value}
+
+
+def test_words_that_only_look_numeric_stay_strings() -> None:
+    assert load_text("a: 1e\nb: x1e3\nc: e5\nd: '1e3'", "t") == {"a": "1e", "b": "x1e3", "c": "e5", "d": "1e3"}
+
+
+def test_a_set_value_in_exponent_form_reaches_the_range_check() -> None:
+    """``--set pump.inertia_kg_m2=1e308`` is refused by the inertia's range, not as "expected a number"."""
+    with pytest.raises(ConfigError, match=r"pump\.inertia_kg_m2: expected a number in \[0\.0, 0\.1\], but got 1e\+308"):
+        load_config(None, overrides=dict([parse_override("pump.inertia_kg_m2=1e308")]))
