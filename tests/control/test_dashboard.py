@@ -134,12 +134,8 @@ class Page:
     def value(self, name: str) -> float:
         """The displayed number; a page shows "-" until its first values arrive, so that is waited out (5 s)."""
         locator = self.page.locator(f'[data-signal="{name}"]').first
-        end = time.monotonic() + 5.0
-        text = locator.text_content() or ""
-        while text in ("", "-") and time.monotonic() < end:
-            time.sleep(0.05)
-            text = locator.text_content() or ""
-        return float(text.split(" ")[0])
+        wait_for(lambda: (locator.text_content() or "") not in ("", "-"), 5.0, f"a first value of {name}")
+        return float((locator.text_content() or "").split(" ")[0])
 
 
 @pytest.fixture
