@@ -242,7 +242,9 @@ class AlternatorModel(DeviceModel):
     def step(self, t: float, h: float, x: AlternatorState, u: Inputs) -> tuple[AlternatorState, Outputs]:
         # The hot path of the real-time frame: the constants are hoisted into ``__init__``
         # and a few one-line helpers are written out where they are used (each says
-        # which); the arithmetic is theirs, operation for operation.
+        # which); the arithmetic is theirs, operation for operation.  With the losses and
+        # the thermal network through their helpers the hil step took 1.5x the lossless
+        # one, written out 1.27x (`auxhil bench` hil step, medians of 5 interleaved runs).
         w = u[SHAFT_SPEED]
         if not w > 0.0:
             w = 0.0
