@@ -18,7 +18,7 @@ from auxhil.plant.base import SHAFT_SPEED
 from .pump_helpers import DEFAULT, params
 
 
-@pytest.mark.parametrize("vanes", [10, 12])
+@pytest.mark.parametrize("vanes", [9, 10, 12])  # odd: all seals; even: one chamber, copied (milscalar doc)
 def test_the_written_out_step_follows_the_numpy_step(vanes: int) -> None:
     p = params(vanes=vanes) if vanes != DEFAULT.vanes else DEFAULT
     fast = PumpMil(p, 0.5)

@@ -42,9 +42,10 @@ def test_trapped_seal_follows_the_bulk_modulus() -> None:
     h = math.radians(3.0) / steps / w
     for k in range(steps):
         x, _ = model.step(k * h, h, x, _u(w))
-    end = start + math.radians(3.0)
+    end = x.angle_rad  # where the seals were last updated (the pump at its own step: within 0.5 deg of 3 deg)
+    assert start + math.radians(2.5) <= end <= start + math.radians(3.0) + 1e-12
     expected = p0 + p.oil_bulk_modulus_pa * math.log(_volume(p, start) / _volume(p, end))
-    assert expected > p0 + 30e5  # 3 deg past the maximum: about 39 bar of compression
+    assert expected > p0 + 25e5  # 2.5-3 deg past the maximum: 33-39 bar of compression
     np.testing.assert_allclose(x.seal_pressure_pa[0], expected, rtol=1e-6)
 
 
@@ -56,7 +57,7 @@ def test_seal_over_a_port_passes_its_swept_flow_through_the_orifice(w: float, po
     dn = p.pitch_rad
     # seal 0 centred on the port: fully open, and its volume changes fastest (sin(2 theta + Delta) = +-1)
     target = math.radians(centre_deg) - dn / 2
-    step = math.radians(0.25)
+    step = math.radians(0.5)  # half the largest angle: the seals are updated every step (the pump's own step)
     n_target = round(target / step)
     h = step / w
     x = model.initial_state()

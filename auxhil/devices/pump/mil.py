@@ -66,24 +66,40 @@ LOG = logging.getLogger(__name__)
 TWO_PI = 2.0 * math.pi
 #: most substeps one step takes; beyond, the angle per substep grows (the seal step stays stable)
 MAX_SUBSTEPS = 1000
+#: longest time the seals wait for their next update, s: it bounds how late the seals (and the pressure
+#: torque) see a new discharge pressure at low speed; the circuit follows the bypass valve's lag (20 ms by
+#: default, milliseconds for any solenoid), which moves the pressure by under 1 % of a step in 100 us
+MAX_HOLD_S = 1e-4
 
 
 @dataclass(frozen=True)
 class PumpMilState:
-    #: rotor angle theta of vane 0, rad in [0, 2 pi)
+    #: rotor angle theta of vane 0 at the seals' last update, rad in [0, 2 pi)
     angle_rad: float
-    #: pressure of each seal (index i: ahead of vane i), Pa gauge; never mutated
+    #: pressure of each seal (index i: ahead of vane i) at that angle, Pa gauge; never mutated
     seal_pressure_pa: np.ndarray
     #: bypass valve position, 0 = open, 1 = closed
     valve_closed: float
+    #: shaft angle turned since the seals' last update, rad (the rotor is at ``angle_rad + lag_rad``)
+    lag_rad: float = 0.0
+    #: time since the seals' last update, s
+    lag_s: float = 0.0
+    #: (pressure torque before the efficiency, Nm; friction torque over w^2, N m s^2) at the seals' last
+    #: update, held until the next; None: not known, the next step updates the seals
+    held: tuple[float, float] | None = None
 
 
 class PumpMil(PumpBase):
     """The in-cycle vane model; substeps internally so the rotor turns at most
     ``mil_max_angle_step_deg`` per substep."""
 
-    def __init__(self, params: PumpParams, initial_valve_duty: float, written_out: bool = True) -> None:
-        """``written_out``: step the seals with :mod:`.milscalar` (the default, 3x faster) rather than numpy."""
+    def __init__(self, params: PumpParams, initial_valve_duty: float, written_out: bool = True,
+                 own_step: bool = True) -> None:
+        """``written_out``: step the seals with :mod:`.milscalar` (the default, 3x faster) rather than numpy.
+
+        ``own_step``: update the seals only every ``mil_max_angle_step_deg`` of shaft angle (module doc);
+        false: on every step (the reference the tests compare with).
+        """
         super().__init__(params, "mil", initial_valve_duty)
         p = params
         n = p.vanes
@@ -91,6 +107,11 @@ class PumpMil(PumpBase):
         #: angle of each trailing vane relative to vane 0, rad
         self.offsets = np.arange(n) * self.pitch
         self.max_angle_rad = math.radians(p.mil_max_angle_step_deg)
+        self._own_step = own_step
+        #: the seals wait until the shaft has turned half the largest angle since their last update (a hair
+        #: under, so that steps of exactly that angle each update): one update then takes one substep of at
+        #: most the largest angle while a step turns at most half of it (the 20 us grid below 436 rad/s)
+        self._hold_angle = 0.5 * self.max_angle_rad * (1.0 - 1e-9)
         self.beta = p.oil_bulk_modulus_pa
         self.intake_pa = p.intake_pressure_bar * PA_PER_BAR
         self.cavitation_pa = p.cavitation_pressure_bar * PA_PER_BAR
@@ -192,20 +213,30 @@ class PumpMil(PumpBase):
             w = 0.0
         valve = valve_lag(x.valve_closed, u["pump_valve_duty"], h, self.params.valve_time_constant_s)
         op = self.circuit.solve(w, u["steering_torque_nm"], valve)
+        lag = x.lag_rad + w * h
+        lag_s = x.lag_s + h
+        held = x.held
+        if held is not None and self._own_step and lag < self._hold_angle and lag_s < MAX_HOLD_S:
+            # the seals wait for the next step: they are resolved to the largest angle (module doc)
+            return self._outputs(w, x.angle_rad, x.seal_pressure_pa, held, valve, op, lag, lag_s)
         p_r = op.pressure_pa
-        turns = w * h / self.max_angle_rad
+        turns = lag / self.max_angle_rad
         # bounded work per step even for an absurd speed (the step is implicit, so still stable)
         n_sub = MAX_SUBSTEPS if not turns < MAX_SUBSTEPS else max(1, math.ceil(turns - 1e-9))
-        hs = h / n_sub
-        dtheta = w * hs
+        if x.lag_s == 0.0:  # the seals were updated last step: the step's substeps as such (w hs, h / n)
+            hs = h / n_sub
+            dtheta = w * hs
+        else:
+            hs = lag_s / n_sub
+            dtheta = lag / n_sub
         theta = x.angle_rad
         p = x.seal_pressure_pa
         scalar = self._scalar
         if scalar is not None:  # the same substeps written out (milscalar's doc)
             theta, seals = scalar.substeps(theta, dtheta, n_sub, hs, p.tolist(), p_r)
             theta = math.fmod(theta, TWO_PI)
-            return self._outputs(w, theta, np.array(seals), scalar.pressure_torque(theta, seals),
-                                 scalar.friction_per_w2(theta), valve, op)
+            return self._outputs(w, theta, np.array(seals),
+                                 (scalar.pressure_torque(theta, seals), scalar.friction_per_w2(theta)), valve, op)
         trailing = theta + self.offsets
         if self._ode:
             params = self.params
@@ -222,15 +253,17 @@ class PumpMil(PumpBase):
         trailing = theta + self.offsets
         if not self._ode:
             p = self.profile_pressure(trailing, p_r)
-        return self._outputs(w, theta, p, self.pressure_torque_nm(trailing, p), self.friction_per_w2(theta), valve, op)
+        return self._outputs(w, theta, p, (self.pressure_torque_nm(trailing, p), self.friction_per_w2(theta)),
+                             valve, op)
 
-    def _outputs(self, w: float, theta: float, p: np.ndarray, pressure_torque: float, friction_per_w2: float,
-                 valve: float, op: CircuitState) -> tuple[PumpMilState, Outputs]:
+    def _outputs(self, w: float, theta: float, p: np.ndarray, held: tuple[float, float], valve: float,
+                 op: CircuitState, lag: float = 0.0, lag_s: float = 0.0) -> tuple[PumpMilState, Outputs]:
+        """The state and outputs with the seals at ``theta`` (``held``: their pressure and friction terms)."""
         p_r = op.pressure_pa
-        friction = friction_per_w2 * w * w
-        torque = pressure_torque / self.params.efficiency + friction
+        friction = held[1] * w * w
+        torque = held[0] / self.params.efficiency + friction
         p.setflags(write=False)  # states are never mutated, by anyone
-        x_next = PumpMilState(theta, p, valve)
+        x_next = PumpMilState(theta, p, valve, lag, lag_s, held)
         return x_next, {
             "pump_torque_nm": torque,
             "pump_pressure_bar": p_r / PA_PER_BAR,

@@ -63,6 +63,8 @@ class ScalarSeals:
         self.vol_k = 0.25 * p.chamber_depth_m * (p.chamber_major_radius_m**2 - p.rotor_radius_m**2)
         self.sin_dn = math.sin(dn)
         self.moment_k = 0.5 * p.chamber_depth_m * (p.chamber_major_radius_m**2 - p.rotor_radius_m**2)
+        #: N/2 with an even vane count (the two chambers in step), 0 with an odd one
+        self.half = p.vanes // 2 if p.vanes % 2 == 0 else 0
 
     def volume(self, trailing: float) -> float:
         """:func:`~auxhil.devices.pump.geometry.seal_volume_m3` of one seal."""
@@ -84,6 +86,12 @@ class ScalarSeals:
         vol_k, dn, sin_dn = self.vol_k, self.dn, self.sin_dn
         log, fmod, cos, sqrt, copysign = math.log, math.fmod, math.cos, math.sqrt, math.copysign
         p = list(pressures)
+        half = self.half
+        if half and p[:half] == p[half:]:  # the two chambers in step (module doc): one of them
+            offsets = offsets[:half]
+            p = p[:half]
+        else:
+            half = 0
         v = [vol_k * (dn - sin_dn * cos(2.0 * (theta + o) + dn)) for o in offsets]
         for _ in range(n_sub):
             theta_new = theta + dtheta
@@ -113,12 +121,20 @@ class ScalarSeals:
                 p[i] = cav if out < cav else out  # np.maximum: a NaN stays NaN (the plant guard sees it)
                 v[i] = v_new
             theta = theta_new
-        return theta, p
+        return theta, (p + p if half else p)
 
     def pressure_torque(self, theta: float, p: Sequence[float]) -> float:
         """(4.61)-(4.63) over all vanes before the efficiency, Nm (:meth:`PumpMil.pressure_torque_nm`)."""
         k = self.moment_k
         total = 0.0
+        half = self.half
+        if half and p[:half] == p[half:]:  # the second chamber's vanes carry the first's torque (module doc)
+            prev = p[half - 1]
+            for o, pi in zip(self.offsets[:half], p):
+                s = math.sin(theta + o)
+                total += k * s * s * (pi - prev)
+                prev = pi
+            return 2.0 * total
         prev = p[-1]
         for o, pi in zip(self.offsets, p):
             s = math.sin(theta + o)
