@@ -15,12 +15,12 @@ from numpy.testing import assert_allclose
 from auxhil.devices.pump import PumpMil
 from auxhil.plant.base import SHAFT_SPEED
 
-from .pump_helpers import DEFAULT, params
+from .pump_helpers import DEFAULT, params, zero_lap
 
 
 @pytest.mark.parametrize("vanes", [9, 10, 12])  # odd: all seals; even: one chamber, copied (milscalar doc)
 def test_the_written_out_step_follows_the_numpy_step(vanes: int) -> None:
-    p = params(vanes=vanes) if vanes != DEFAULT.vanes else DEFAULT
+    p = params(**zero_lap(vanes)) if vanes != DEFAULT.vanes else DEFAULT
     fast = PumpMil(p, 0.5)
     slow = PumpMil(p, 0.5, written_out=False)
     assert fast._scalar is not None and slow._scalar is None
