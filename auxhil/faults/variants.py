@@ -56,6 +56,7 @@ class StuckInputs(DeviceModel):
         self.held = tuple((n, v, False) for n, v in held.items()) + tuple((n, t0, True) for n, t0 in aging.items())
         self._saved = [0.0 for _ in self.held]
         self.max_step_s = inner.max_step_s
+        self.max_step_angle_rad = inner.max_step_angle_rad
         self.rate_divider = inner.rate_divider
         self.inertia_kg_m2 = inner.inertia_kg_m2
 
@@ -64,6 +65,9 @@ class StuckInputs(DeviceModel):
 
     def idle_outputs(self) -> Outputs:
         return self.inner.idle_outputs()
+
+    def shaft_speed_rad_s(self, x: State, pulley_rad_s: float) -> float:
+        return self.inner.shaft_speed_rad_s(x, pulley_rad_s)
 
     def step(self, t: float, h: float, x: State, u: Inputs) -> tuple[State, Outputs]:
         mutable: dict[str, float] = u  # type: ignore[assignment]  # the plant's own per-step dict

@@ -73,6 +73,10 @@ class DeviceModel(ABC):
 
     #: largest step the model tolerates, s; the plant substeps to stay under it
     max_step_s: float = math.inf
+    #: largest shaft angle the model tolerates per step, rad; finite: the plant runs it every ``k`` ticks with
+    #: step ``k h``, ``k`` as many ticks as that angle takes at the shaft's speed then, at least 1 and at most
+    #: as many as fit in :attr:`max_step_s` (its step set by its speed, :class:`MultiRate`)
+    max_step_angle_rad: float = math.inf
     #: step the model every this many plant steps (1 = every step)
     rate_divider: int = 1
     #: moment of inertia of the device rotor and pulley, kg m^2 (belt inertia term)
@@ -86,6 +90,11 @@ class DeviceModel(ABC):
     def step(self, t: float, h: float, x: State, u: Inputs) -> tuple[State, Outputs]:
         """Advance one step of length ``h`` from time ``t``; return ``(x_next, y)``."""
 
+    def shaft_speed_rad_s(self, x: State, pulley_rad_s: float) -> float:
+        """The speed its next step turns at, for :attr:`max_step_angle_rad`: the pulley's, unless a clutch
+        lets the model's shaft turn at another (state ``x``), rad/s."""
+        return pulley_rad_s
+
     def idle_outputs(self) -> Outputs:
         """Outputs published while the model is faulted or before its first step."""
         return {name: 0.0 for name in self.outputs}
@@ -97,19 +106,35 @@ class MultiRate:
 
     A model with ``divider = k`` runs on ticks ``0, k, 2k, ...`` with step
     ``k * h``; between those it holds its last outputs.  ``substeps = n``
-    splits each of its steps into ``n`` equal steps.
+    splits each of its steps into ``n`` equal steps.  A model with a finite
+    ``angle_rad`` runs with a divider chosen at each of its runs from its
+    shaft speed (:meth:`divider_at`).
     """
 
     #: run every this many ticks
     divider: int = 1
     #: equal substeps per run
     substeps: int = 1
+    #: largest shaft angle per run, rad (``inf``: the fixed divider)
+    angle_rad: float = math.inf
+    #: with a finite ``angle_rad``: the largest divider (the model's ``max_step_s``)
+    max_divider: int = 1
 
     def __post_init__(self) -> None:
         if self.divider < 1:
             raise ModelError(f"expected divider >= 1, but got {self.divider!r}")
         if self.substeps < 1:
             raise ModelError(f"expected substeps >= 1, but got {self.substeps!r}")
+
+    def divider_at(self, speed_rad_s: float, h: float) -> int:
+        """The divider of a run at shaft speed ``speed_rad_s``: as many ticks as ``angle_rad`` takes, in
+        ``[1, max_divider]`` (``max_divider`` at rest); the fixed ``divider`` without an angle."""
+        if not math.isfinite(self.angle_rad):
+            return self.divider
+        turn = abs(speed_rad_s) * h * self.max_divider
+        if not turn > self.angle_rad:  # also a shaft at rest
+            return self.max_divider
+        return max(1, int(self.angle_rad / (abs(speed_rad_s) * h)))
 
     def due(self, tick: int) -> bool:
         return tick % self.divider == 0
@@ -128,6 +153,11 @@ class MultiRate:
         """The schedule a model asks for at base step ``h``: its divider, times as many base steps as fit in its
         :attr:`~DeviceModel.max_step_s` (a model runs at its own step), then substeps to stay under that."""
         divider = max(1, int(model.rate_divider))
+        if math.isfinite(model.max_step_angle_rad):
+            if not (model.max_step_angle_rad > 0.0 and math.isfinite(model.max_step_s)):
+                raise ModelError(f"expected a max_step_angle_rad > 0 with a finite max_step_s, but got "
+                                 f"{model.max_step_angle_rad!r} and {model.max_step_s!r}")
+            return cls(angle_rad=model.max_step_angle_rad, max_divider=max(1, int(model.max_step_s / h + 1e-9)))
         step = h * divider
         if math.isfinite(model.max_step_s) and model.max_step_s >= 2.0 * step:
             # each device at its own step: one that tolerates k base steps runs every k ticks (holding its

@@ -101,6 +101,10 @@ class Plant:
         """Step ``model`` instead of device ``index`` from the next step on, with that device's state kept."""
         self.devices[index] = model
         self.schedules[index] = MultiRate.for_model(model, self.h)
+        if not math.isfinite(self.schedules[index].angle_rad):
+            self._due[index] = -1
+        elif self._due[index] < 0:  # from a fixed divider to its own step: from the next tick on
+            self._due[index] = self.tick
         self._build_loop()
 
     def set_belt_fault(self, slip: tuple[float, ...], broken: bool) -> None:
@@ -120,6 +124,8 @@ class Plant:
     def reset(self) -> None:
         """Back to ``t = 0``: initial states, tick 0 (counters are kept)."""
         self.tick = 0
+        #: per device the tick of its next run if its step is set by its speed, else -1 (its fixed divider)
+        self._due = [0 if math.isfinite(s.angle_rad) else -1 for s in self.schedules]
         self.states = [d.initial_state() for d in self.devices]
         self.held: list[Mapping[str, float]] = [dict(d.idle_outputs()) for d in self.devices]
         self.belt_state: BeltState = self.belt.initial_state(self.defaults["engine_speed_rpm"])
@@ -185,18 +191,25 @@ class Plant:
         states = self.states
         held = self.held
         accel = a_crank * self._accel_gain
+        due = self._due
         for i, (device, divider, substeps, sched, speed_ratio, ratio, j_ratio, torque_name) in enumerate(self._loop):
-            if tick % divider == 0:
+            if tick % divider == 0 and tick >= due[i]:
                 u[SHAFT_SPEED] = speed_ratio * w_crank
                 u[SHAFT_ACCEL] = speed_ratio * accel
                 x = states[i]
-                if substeps == 1:
-                    x, y = device.step(t, h * divider, x, u)
+                if due[i] >= 0:  # a model at its own step, set by its speed (MultiRate.divider_at)
+                    k = sched.divider_at(device.shaft_speed_rad_s(x, speed_ratio * w_crank), h)
+                    due[i] = tick + k
+                    x, y = device.step(t, h * k, x, u)
+                    check_state = (tick + i) % STATE_CHECK_TICKS < k
                 else:
-                    hs = sched.step_of(h)
-                    for ts in sched.substep_times(tick, h):
-                        x, y = device.step(ts, hs, x, u)
-                check_state = (tick // divider + i) % STATE_CHECK_TICKS == 0
+                    if substeps == 1:
+                        x, y = device.step(t, h * divider, x, u)
+                    else:
+                        hs = sched.step_of(h)
+                        for ts in sched.substep_times(tick, h):
+                            x, y = device.step(ts, hs, x, u)
+                    check_state = (tick // divider + i) % STATE_CHECK_TICKS == 0
                 # _finite_outputs(y) written out (a call less per device)
                 if isfinite(sum(y.values())) and (not check_state or is_finite_state(x)):
                     states[i] = x

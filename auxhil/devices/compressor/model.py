@@ -40,6 +40,15 @@ class CompressorState(NamedTuple):
     integrator: float
 
 
+#: the compressor's top shaft speed, rpm (thesis 5.2.1): ``mil_max_step_s`` is the step at it, so
+#: ``mil_max_step_s`` times this speed is the largest angle per mil step
+MIL_TOP_SPEED_RPM = 5250.0
+#: longest mil step, s: a shaft at rest or turning slowly still sees a new clutch or stroke command within
+#: 0.1 ms, 0.2 % of the 50 ms clutch engagement (the clutch and swash are exact for any step, the blow-by's
+#: explicit step errs by ~K p h / V ~ 1e-5 of its leak at 0.1 ms)
+MIL_MAX_HOLD_S = 1e-4
+
+
 class Compressor(DeviceModel):
     """Variable-angle swash-plate compressor with clutch and stroke control."""
 
@@ -63,7 +72,15 @@ class Compressor(DeviceModel):
         super().__init__(fidelity)
         p = params
         self.params = p
-        self.max_step_s = p.mil_max_step_s if fidelity == "mil" else math.inf
+        if fidelity == "mil":
+            # at its own step (the plant's MultiRate.divider_at): mil_max_step_s is a shaft angle, the one it
+            # takes at the top speed (0.63 deg at 5250 rpm); the mil kernel's torque is the instantaneous one at
+            # the step's start and its masses follow the polytropes and valves exactly over any sweep, so a
+            # slower shaft takes as many 20 us ticks as that angle allows, up to MIL_MAX_HOLD_S
+            self.max_step_angle_rad = p.mil_max_step_s * MIL_TOP_SPEED_RPM * RPM_TO_RAD_S
+            self.max_step_s = max(MIL_MAX_HOLD_S, p.mil_max_step_s)
+        else:
+            self.max_step_s = math.inf
         self.inertia_kg_m2 = p.pulley_inertia_kg_m2
         ref = p.refrigerants[p.refrigerant]
         self.gamma = ref.gamma
@@ -310,6 +327,14 @@ class Compressor(DeviceModel):
         i = bisect.bisect_right(xs, duty)
         x0, x1 = xs[i - 1], xs[i]
         return ys[i - 1] + (ys[i] - ys[i - 1]) * (duty - x0) / (x1 - x0)
+
+    def shaft_speed_rad_s(self, x: CompressorState, pulley_rad_s: float) -> float:
+        """The pulley's speed with the clutch locked, else the shaft's own (at rest with the clutch open), rad/s.
+
+        An engaging clutch speeds a slipping shaft by at most ``T_cap / J_s`` (its capacity over the shaft's
+        inertia) in a step: with ``MIL_MAX_HOLD_S`` a few rad/s, a small share of the angle bound's speed.
+        """
+        return pulley_rad_s if x[5] else x[3]
 
     # -- step --------------------------------------------------------------
 

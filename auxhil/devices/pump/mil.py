@@ -45,7 +45,7 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -64,6 +64,7 @@ from auxhil.signals import M3_S_TO_L_MIN, PA_PER_BAR
 LOG = logging.getLogger(__name__)
 
 TWO_PI = 2.0 * math.pi
+_new_tuple = tuple.__new__
 #: most substeps one step takes; beyond, the angle per substep grows (the seal step stays stable)
 MAX_SUBSTEPS = 1000
 #: longest time the seals wait for their next update, s: it bounds how late the seals (and the pressure
@@ -72,8 +73,7 @@ MAX_SUBSTEPS = 1000
 MAX_HOLD_S = 1e-4
 
 
-@dataclass(frozen=True)
-class PumpMilState:
+class PumpMilState(NamedTuple):
     #: rotor angle theta of vane 0 at the seals' last update, rad in [0, 2 pi)
     angle_rad: float
     #: pressure of each seal (index i: ahead of vane i) at that angle, Pa gauge; never mutated
@@ -218,7 +218,7 @@ class PumpMil(PumpBase):
         held = x.held
         if held is not None and self._own_step and lag < self._hold_angle and lag_s < MAX_HOLD_S:
             # the seals wait for the next step: they are resolved to the largest angle (module doc)
-            return self._outputs(w, x.angle_rad, x.seal_pressure_pa, held, valve, op, lag, lag_s)
+            return self._outputs(w, x[0], x[1], held, valve, op, lag, lag_s)
         p_r = op.pressure_pa
         turns = lag / self.max_angle_rad
         # bounded work per step even for an absurd speed (the step is implicit, so still stable)
@@ -263,7 +263,8 @@ class PumpMil(PumpBase):
         friction = held[1] * w * w
         torque = held[0] / self.params.efficiency + friction
         p.setflags(write=False)  # states are never mutated, by anyone
-        x_next = PumpMilState(theta, p, valve, lag, lag_s, held)
+        # PumpMilState(...) without the keyword handling of its generated __new__ (a held step is ~10 us)
+        x_next = _new_tuple(PumpMilState, (theta, p, valve, lag, lag_s, held))
         return x_next, {
             "pump_torque_nm": torque,
             "pump_pressure_bar": p_r / PA_PER_BAR,
