@@ -56,3 +56,26 @@ def test_time_is_tick_times_step_never_accumulated() -> None:
     for _ in range(100_001):
         out = plant.step({})
     assert out["time_s"] == 100_000 * 0.0016  # exactly, as a product
+
+
+def test_plant_steps_an_angle_bound_model_at_the_step_its_speed_allows() -> None:
+    cfg = load_config()
+    h = 2e-5
+    toy = ViscousDevice()
+    toy.max_step_angle_rad = 0.01  # rad per step
+    toy.max_step_s = 1e-4  # at most 5 ticks
+    plant = Plant(cfg, [toy], h, "mil")
+    ratio = cfg.belt.ratio("pump")
+    engine_rpm = 1000.0
+    w = engine_rpm * ratio * math.pi / 30  # the toy's shaft speed, rad/s
+    k = int(0.01 / (w * h))
+    assert 1 < k < 5  # the test is where the angle, not the time, sets the step
+    steps = [plant.step({"engine_speed_rpm": engine_rpm})["toy_steps"] for _ in range(4 * k)]
+    assert [t for t, _ in toy.calls] == pytest.approx([j * k * h for j in range(4)], rel=1e-12)
+    assert all(dt == pytest.approx(k * h, rel=1e-12) and w * dt <= 0.01 for _, dt in toy.calls)
+    assert steps == [float(1 + j // k) for j in range(4 * k)]  # outputs held between its steps
+    toy.calls.clear()
+    plant.reset()
+    for _ in range(10):
+        plant.step({"engine_speed_rpm": 0.0})  # the belt at rest: the longest step
+    assert all(dt == pytest.approx(5 * h, rel=1e-12) for _, dt in toy.calls) and len(toy.calls) == 2
