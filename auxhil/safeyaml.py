@@ -16,10 +16,19 @@ The checks run while the document is composed (before any Python object is
 built), in :class:`LimitedLoader`, a :class:`yaml.SafeLoader`: nothing but
 plain data is ever constructed.  :func:`quote` gives the short, bounded
 ``repr`` of a value that error messages use.
+
+PyYAML's pure-Python loader reads the shipped parameter file (~30 KB) in
+~40 ms, every start-up of every command, once per file that extends it. A
+file's data is therefore kept between processes (:mod:`auxhil.diskcache`,
+keyed by the file's bytes, the limits, this module's code and the installed
+PyYAML) when JSON gives it back equal: the same types and values, so the
+data of a file read again is that of its first read.
 """
 
 from __future__ import annotations
 
+import hashlib
+import os
 import re
 import reprlib
 from pathlib import Path
@@ -28,6 +37,7 @@ from typing import Any
 import yaml
 from yaml.nodes import MappingNode, Node, SequenceNode
 
+from auxhil import diskcache
 from auxhil.errors import ConfigError
 
 #: largest file read, bytes (the shipped parameter file is ~20 KB, a long scenario a few MB)
@@ -38,6 +48,18 @@ MAX_DEPTH = 64
 MAX_ALIASES = 10_000
 #: most nodes in one document with every alias expanded
 MAX_NODES = 2_000_000
+
+#: files of this many bytes and up (to :data:`CACHE_MAX_BYTES`) keep their data between processes: a smaller
+#: one parses in less time than its stored entry takes to read
+CACHE_MIN_BYTES = 1024
+#: largest file whose data is stored, bytes
+CACHE_MAX_BYTES = 4 * 1024 * 1024
+#: the stored data's kind in :mod:`auxhil.diskcache`; the loader's code and the installed PyYAML (part of the key)
+_DATA_KIND = "yaml-data"
+_LOADER = (
+    f"{hashlib.sha256(Path(__file__).read_bytes()).hexdigest()[:16]}|"
+    f"{yaml.__version__}@{os.stat(yaml.__file__).st_mtime_ns}"
+)
 
 #: longest quoted value in an error message, characters
 QUOTE_CHARS = 80
@@ -168,4 +190,12 @@ def load_file(path: Path) -> Any:
     except UnicodeDecodeError as err:
         bad = f"a byte {data[err.start]:#04x} at {err.start}"
         raise ConfigError([f"{path}: expected UTF-8 text, but got {bad}"]) from err
-    return load_text(text, str(path))
+    if not CACHE_MIN_BYTES <= len(data) <= CACHE_MAX_BYTES:
+        return load_text(text, str(path))
+    key = f"{hashlib.sha256(data).hexdigest()}|{MAX_BYTES},{MAX_DEPTH},{MAX_ALIASES},{MAX_NODES}|{_LOADER}"
+    stored = diskcache.load(_DATA_KIND, key)
+    if stored is not None:
+        return stored
+    value = load_text(text, str(path))
+    diskcache.save(_DATA_KIND, key, value)
+    return value

@@ -15,6 +15,11 @@ interleaved with the current one, ``--runs`` times each; medians are printed.  `
 process with asammdf and CoolProp made unimportable, as in the default install (no mf4 or refrigerant extra).
 ``--json`` prints the medians as one JSON object.
 
+The trees are measured as an installed package runs: their modules compiled to bytecode first
+(``compileall``; ``PYTHONDONTWRITEBYTECODE`` is dropped from the processes' environment, else every
+start-up compiles auxhil's sources again), and after one warm-up run of each job per tree, which fills
+the stores kept between processes (the alternator map, the parameter file's data, the LDF's parse tree).
+
 Usage: ``.venv/bin/python benchmarks/startup.py [--old /tmp/speed_old] [--runs 5] [--hide-extras]``
 """
 
@@ -63,8 +68,16 @@ def _jobs(tmp: Path) -> dict[str, tuple[list[str], float]]:
     }
 
 
+def _compile(tree: str | None) -> None:
+    """Bytecode for a tree's modules, as an installed package has it (pip compiles at install)."""
+    root = Path(tree) if tree else Path(__file__).resolve().parent.parent
+    subprocess.run([sys.executable, "-m", "compileall", "-q", str(root / "auxhil")], check=True,
+                   stdout=subprocess.DEVNULL)
+
+
 def _once(argv: list[str], pythonpath: str | None, hide: bool, cwd: Path) -> tuple[float, float, float, str]:
     env = dict(os.environ)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     if pythonpath:
         env["PYTHONPATH"] = pythonpath
     else:
@@ -99,6 +112,10 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         jobs = _jobs(Path(tmp))
         samples: dict[tuple[str, str], list[tuple[float, float, float, str]]] = {}
+        for _tree, path in trees:
+            _compile(path)
+            for argv, _fixed in jobs.values():  # warm-up: fills the stores kept between processes
+                _once(argv, path, args.hide_extras, Path(tmp))
         for _ in range(args.runs):
             for name, (argv, fixed) in jobs.items():
                 for tree, path in trees:

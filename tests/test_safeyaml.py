@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import datetime
+import math
 import time
 from pathlib import Path
 
 import pytest
 
+from auxhil import safeyaml
 from auxhil.config import load_config, parse_override, read_yaml
 from auxhil.errors import ConfigError
 from auxhil.safeyaml import MAX_ALIASES, MAX_BYTES, MAX_DEPTH, MAX_NODES, load_text, quote
@@ -122,3 +125,43 @@ def test_a_set_value_in_exponent_form_reaches_the_range_check() -> None:
     """``--set pump.inertia_kg_m2=1e308`` is refused by the inertia's range, not as "expected a number"."""
     with pytest.raises(ConfigError, match=r"pump\.inertia_kg_m2: expected a number in \[0\.0, 0\.1\], but got 1e\+308"):
         load_config(None, overrides=dict([parse_override("pump.inertia_kg_m2=1e308")]))
+
+
+def _typed(value: object) -> object:
+    """``value`` with every leaf replaced by (type name, value): equality that tells 1 from 1.0 and True."""
+    if isinstance(value, dict):
+        return {k: _typed(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_typed(v) for v in value]
+    return (type(value).__name__, value)
+
+
+def test_a_file_read_again_gives_its_data_from_the_store(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("AUXHIL_CACHE_DIR", str(tmp_path / "cache"))
+    path = tmp_path / "p.yaml"
+    body = "a: &a {i: 1, f: 1.0, e: 1e-3, big: 1.0e308, t: true, n: null, s: '1.5', neg: -0.0}\nb: *a\nc: [1, 2.5, x]\n"
+    path.write_text(body + "# padding\n" * (safeyaml.CACHE_MIN_BYTES // 10), encoding="utf-8")
+    first = read_yaml(path)
+    assert first["a"]["e"] == 1e-3 and first["b"] == first["a"]
+
+    def parse(text: str, source: str) -> object:
+        raise AssertionError("parsed again")
+
+    monkeypatch.setattr(safeyaml, "load_text", parse)
+    again = read_yaml(path)
+    assert _typed(again) == _typed(first)  # the same types and values
+    assert math.copysign(1.0, again["a"]["neg"]) == -1.0
+    path.write_text(body.replace("f: 1.0", "f: 2.0") + "# padding\n" * (safeyaml.CACHE_MIN_BYTES // 10), encoding="utf-8")
+    with pytest.raises(AssertionError, match="parsed again"):  # other bytes: parsed, not taken from the store
+        read_yaml(path)
+
+
+def test_data_json_would_change_is_parsed_at_every_read(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("AUXHIL_CACHE_DIR", str(tmp_path / "cache"))
+    path = tmp_path / "p.yaml"
+    path.write_text("when: 2026-12-16\n1: one\nnan: .nan\n" + "# padding\n" * (safeyaml.CACHE_MIN_BYTES // 10),
+                    encoding="utf-8")
+    for _ in range(2):
+        data = read_yaml(path)
+        assert data["when"] == datetime.date(2026, 12, 16) and data[1] == "one" and math.isnan(data["nan"])
+    assert not list((tmp_path / "cache").glob("yaml-data-*"))

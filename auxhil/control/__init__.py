@@ -13,7 +13,7 @@
 from __future__ import annotations
 
 import importlib
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from auxhil.control.capture import Trigger
 from auxhil.control.errors import ControlError
@@ -28,7 +28,9 @@ from auxhil.control.faults import (
 )
 from auxhil.control.hub import Hub, HubStats, Snapshot
 from auxhil.control.params import AppliedAt, ConfigPlantWriter, ParamWriter
-from auxhil.control.server import ControlServer
+
+if TYPE_CHECKING:
+    from auxhil.control.server import ControlServer
 
 __all__ = [
     "Applied",
@@ -58,13 +60,19 @@ __all__ = [
     "Trigger",
 ]
 
-#: the client's names, imported on first use: the daemon's server side does not pay for httpx and websockets
-_CLIENT_NAMES = frozenset({"Applied", "CaptureHandle", "Client", "ControlRequestError", "Signals", "StreamSample"})
+#: names imported on first use -> their module: the daemon's server side does not pay for the client's httpx
+#: and websockets, and a daemon without ``--control`` (the hub alone) not for the server's Starlette, uvicorn
+#: and asyncio (~0.1 s of its start-up)
+_ON_FIRST_USE = {
+    **dict.fromkeys(("Applied", "CaptureHandle", "Client", "ControlRequestError", "Signals", "StreamSample"), "client"),
+    "ControlServer": "server",
+}
 
 
 def __getattr__(name: str) -> Any:
-    if name not in _CLIENT_NAMES:
+    module = _ON_FIRST_USE.get(name)
+    if module is None:
         raise AttributeError(f"module 'auxhil.control' has no attribute {name!r}")
-    value = getattr(importlib.import_module("auxhil.control.client"), name)
+    value = getattr(importlib.import_module(f"auxhil.control.{module}"), name)
     globals()[name] = value
     return value

@@ -46,11 +46,9 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-import ldfparser  # type: ignore[import-untyped]
-from lark.exceptions import LarkError
-
 from auxhil import diskcache
 from auxhil.errors import ConfigError
+from auxhil.lazyimport import lazy, origin
 from auxhil.lin.protocol import MASTER_REQUEST_ID, SIGNAL_FRAME_IDS, SLAVE_RESPONSE_ID
 from auxhil.lin.spec import (
     EncodingSpec,
@@ -70,7 +68,11 @@ from auxhil.lin.spec import (
 
 #: the stored parse trees' kind in :mod:`auxhil.diskcache`, and the installed ldfparser (part of their key)
 _TREE_KIND = "ldf-tree"
-_PARSER = f"{ldfparser.__file__}@{os.stat(ldfparser.__file__).st_mtime_ns}"
+_PARSER = f"{origin('ldfparser')}@{os.stat(origin('ldfparser')).st_mtime_ns}"
+#: ldfparser and its grammar's lark (with jinja2 for its writer: ~0.1 s), executed when an LDF is parsed, not
+#: when its stored parse tree is read
+ldfparser: Any = lazy("ldfparser")
+lark: Any = lazy("lark")
 
 _Dict = Mapping[str, Any]
 
@@ -97,7 +99,7 @@ def read_ldf(path: str | Path, *, pad_with_ones: bool = True) -> LdfSpec:
             diskcache.save(_TREE_KIND, key, tree)
     except OSError as err:
         raise ConfigError([f"expected a readable LDF file, but got {err.strerror or err}"], source) from err
-    except (LarkError, UnicodeDecodeError, ValueError) as err:
+    except (lark.LarkError, UnicodeDecodeError, ValueError) as err:
         first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
         raise ConfigError([f"expected LDF syntax, but got {first}"], source) from err
     return build_ldf(tree, source, pad_with_ones=pad_with_ones)

@@ -20,13 +20,15 @@ import threading
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
+# the server's class is taken from the package when a run serves: its Starlette, uvicorn and asyncio are not
+# imported by a daemon without --control
+import auxhil.control as control_plane
 from auxhil.config import Config
 from auxhil.control import (
     AppliedAt,
     ConfigPlantWriter,
-    ControlServer,
     EventSink,
     FaultCatalogue,
     Hub,
@@ -36,6 +38,9 @@ from auxhil.control import (
 from auxhil.errors import ConfigError
 from auxhil.plant.plant import Plant
 from auxhil.runtime.reloader import transfer_state
+
+if TYPE_CHECKING:
+    from auxhil.control import ControlServer
 
 LOG = logging.getLogger(__name__)
 
@@ -175,7 +180,7 @@ class ControlPart:
             sink=self.sink,
         )
         self._switch: float | None = None  # the switch interval before the server started
-        self.server: ControlServer | None = None if not options.serve else ControlServer(
+        self.server: ControlServer | None = None if not options.serve else control_plane.ControlServer(
             self.hub,
             host=options.host,
             port=options.port,
