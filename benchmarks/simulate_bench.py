@@ -7,6 +7,11 @@ system of the process: the figure that holds on a shared machine) and wall
 seconds, the factor faster than real time, and the plot's share (with-plot
 minus no-plot, so it includes importing matplotlib).
 
+CPU time adds up both cores (the output worker's included: ``auxhil simulate`` writes its files
+in a second process while the plant runs), so the wall time is the figure of that overlap: it
+means something only on a machine with a core to spare.  The trees run compiled to bytecode
+(``PYTHONDONTWRITEBYTECODE`` dropped, as an installed package runs), after one warm-up run each.
+
 Usage: ``.venv/bin/python benchmarks/simulate_bench.py [--old /tmp/speed_old] [--runs 5] [--fidelity hil]
 [--seconds 60] [--no-plot-only] [--json]``
 """
@@ -31,6 +36,7 @@ from replay_bench import _scenario as scenario  # the benchmarks' shared drive
 
 def _once(argv: list[str], pythonpath: str | None, cwd: str) -> tuple[float, float]:
     env = dict(os.environ)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     if pythonpath:
         env["PYTHONPATH"] = pythonpath
     else:
@@ -60,6 +66,11 @@ def main() -> None:
         path = Path(tmp) / "drive.yaml"
         path.write_text(yaml.safe_dump({**scenario(args.seconds), "fidelity": args.fidelity}), encoding="utf-8")
         samples: dict[tuple[str, str], list[tuple[float, float]]] = {}
+        for _tree, pp in trees:  # bytecode, the stores kept between processes
+            root = Path(pp) if pp else Path(__file__).resolve().parent.parent
+            subprocess.run([sys.executable, "-m", "compileall", "-q", str(root / "auxhil")], check=True,
+                           stdout=subprocess.DEVNULL)
+            _once(["simulate", str(path), "--out", str(Path(tmp) / "warm"), "--no-plot"], pp, tmp)
         for _ in range(args.runs):
             for variant, extra in variants:
                 for tree, pp in trees:
@@ -68,23 +79,26 @@ def main() -> None:
     result: dict[str, dict[str, float]] = {}
     for (tree, variant), rows in samples.items():
         cpu = statistics.median(r[0] for r in rows)
-        result[f"{tree} {variant}"] = {"cpu_s": cpu, "wall_s": statistics.median(r[1] for r in rows),
-                                       "x_real_time_cpu": args.seconds / cpu}
+        wall = statistics.median(r[1] for r in rows)
+        result[f"{tree} {variant}"] = {"cpu_s": cpu, "wall_s": wall, "x_real_time_cpu": args.seconds / cpu,
+                                       "x_real_time_wall": args.seconds / wall}
     if not args.no_plot_only:
         for tree, _ in trees:
-            result[f"{tree} the plot"] = {"cpu_s": statistics.median(
-                a[0] - b[0] for a, b in zip(samples[(tree, "plot")], samples[(tree, "no-plot")]))}
+            pairs = list(zip(samples[(tree, "plot")], samples[(tree, "no-plot")]))
+            result[f"{tree} the plot"] = {"cpu_s": statistics.median(a[0] - b[0] for a, b in pairs),
+                                          "wall_s": statistics.median(a[1] - b[1] for a, b in pairs)}
     if args.json:
         print(json.dumps({**result, "load_average": os.getloadavg()}, indent=2))
         return
     print(f"{args.seconds:g} s {args.fidelity} simulate: median of {args.runs}")
-    print(f"{'tree':>4} {'variant':>8} {'CPU s':>7} {'wall s':>7} {'x real time (CPU)':>18}")
+    print(f"{'tree':>4} {'variant':>8} {'CPU s':>7} {'wall s':>7} {'x real time (CPU)':>18} {'(wall)':>7}")
     for key, fig in result.items():
         tree, variant = key.split(" ", 1)
         if variant == "the plot":
-            print(f"{tree:>4} the plot (with - without): {fig['cpu_s']:.3f} s CPU")
+            print(f"{tree:>4} the plot (with - without): {fig['cpu_s']:.3f} s CPU, {fig['wall_s']:.3f} s wall")
         else:
-            print(f"{tree:>4} {variant:>8} {fig['cpu_s']:7.3f} {fig['wall_s']:7.3f} {fig['x_real_time_cpu']:18.1f}")
+            print(f"{tree:>4} {variant:>8} {fig['cpu_s']:7.3f} {fig['wall_s']:7.3f} {fig['x_real_time_cpu']:18.1f}"
+                  f" {fig['x_real_time_wall']:7.1f}")
     print("load average: " + " ".join(f"{v:.2f}" for v in os.getloadavg()))
 
 

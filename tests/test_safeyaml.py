@@ -151,7 +151,8 @@ def test_a_file_read_again_gives_its_data_from_the_store(tmp_path: Path, monkeyp
     again = read_yaml(path)
     assert _typed(again) == _typed(first)  # the same types and values
     assert math.copysign(1.0, again["a"]["neg"]) == -1.0
-    path.write_text(body.replace("f: 1.0", "f: 2.0") + "# padding\n" * (safeyaml.CACHE_MIN_BYTES // 10), encoding="utf-8")
+    padding = "# padding\n" * (safeyaml.CACHE_MIN_BYTES // 10)
+    path.write_text(body.replace("f: 1.0", "f: 2.0") + padding, encoding="utf-8")
     with pytest.raises(AssertionError, match="parsed again"):  # other bytes: parsed, not taken from the store
         read_yaml(path)
 

@@ -13,7 +13,7 @@ from auxhil.cli.options import add_config_options
 from auxhil.config import parse_override
 from auxhil.errors import MissingExtraError
 from auxhil.scenario import load_scenario
-from auxhil.simulate import Progress, run, write_csv, write_events, write_plot
+from auxhil.simulate import Progress, run, write_events
 
 LOG = logging.getLogger(__name__)
 
@@ -61,16 +61,21 @@ def _run(args: argparse.Namespace) -> int:
     overrides = dict(parse_override(s) for s in args.set)
     scenario = load_scenario(args.scenario, overrides=overrides or None, config_path=args.config)
     check_writable_dir(args.out)  # before the run, not after its minutes
+    # lazily: the worker's multiprocessing is for this subcommand only
+    from auxhil.simwriter import SimOutputs
+
     bar: Progress = _Bar()
-    result = run(scenario, fidelity=args.fidelity, step_s=args.step_s, every=args.every, progress=bar)
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
-    csv = write_csv(result, out / "signals.csv")
-    LOG.info("wrote %s (%d rows)", csv, len(result.data))
-    write_events(result, out / "events.jsonl")
-    if not args.no_plot:
+    csv = out / "signals.csv"
+    # the files are written by a worker process while the plant runs (auxhil.simwriter)
+    with SimOutputs(csv, None if args.no_plot else out / "signals.png", title=args.scenario.stem) as outputs:
+        result = run(scenario, fidelity=args.fidelity, step_s=args.step_s, every=args.every, progress=bar,
+                     sink=outputs)
+        write_events(result, out / "events.jsonl")
         try:
-            write_plot(result, out / "signals.png", title=args.scenario.stem)
+            outputs.close(result)
         except MissingExtraError as err:
             sys.stderr.write(f"no signals.png: {err} (or --no-plot)\n")
+    LOG.info("wrote %s (%d rows)", csv, len(result.data))
     return 0
