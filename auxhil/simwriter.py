@@ -25,20 +25,25 @@ import contextlib
 import importlib.util
 import logging
 import mmap
-import multiprocessing
 import os
 import signal
 from dataclasses import dataclass
-from multiprocessing.connection import Connection
 from pathlib import Path
 from types import TracebackType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from auxhil.errors import AuxhilError
+from auxhil.lazyimport import lazy
 from auxhil.simplot import PlotFigure, reduced, write_plot
 from auxhil.simulate import SimResult, csv_rows, write_csv
+
+if TYPE_CHECKING:
+    import multiprocessing
+    from multiprocessing.connection import Connection
+else:  # executed when a run takes a worker: a short run writes its files without it
+    multiprocessing = lazy("multiprocessing")
 
 LOG = logging.getLogger(__name__)
 

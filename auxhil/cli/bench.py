@@ -36,8 +36,6 @@ from auxhil.cli.run import DRIVE_CYCLE
 from auxhil.config import load_config, parse_override
 from auxhil.errors import ConfigError
 from auxhil.runtime.clock import Clock
-from auxhil.runtime.notify import Notifier
-from auxhil.runtime.realtime import rss_bytes
 from auxhil.scenario import load_scenario
 
 LOG = logging.getLogger(__name__)
@@ -88,6 +86,7 @@ class HotClock(Clock):
 def _hot_compute(config: Any, scenario: Any, frames: int) -> dict[str, float]:
     """The same frame run back to back (no sleep between frames): compute without the wake-up penalty."""
     from auxhil.runtime.daemon import Daemon  # lazily, as in auxhil.cli.run
+    from auxhil.runtime.notify import Notifier
 
     daemon = Daemon(config, ecu=scenario, clock=HotClock(), notifier=Notifier({}))
     frozen = gc.isenabled()
@@ -114,6 +113,8 @@ def _hot_compute(config: Any, scenario: Any, frames: int) -> dict[str, float]:
 def measure(seconds: float, overrides: dict[str, Any] | None = None, mil: bool = True) -> dict[str, Any]:
     """Run the daemon for ``seconds`` and return the figures (the ``--json`` object)."""
     from auxhil.runtime.daemon import Daemon  # lazily, as in auxhil.cli.run
+    from auxhil.runtime.notify import Notifier
+    from auxhil.runtime.realtime import rss_bytes
 
     ov = dict(overrides or {})
     ov.setdefault("bus.interface", "virtual")

@@ -12,8 +12,6 @@ import json
 import logging
 import sys
 
-from auxhil.refrigerant import THESIS_R134A, fit_constants, max_curve_difference
-
 LOG = logging.getLogger(__name__)
 
 
@@ -38,6 +36,8 @@ def add_subparser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from auxhil.refrigerant import THESIS_R134A, fit_constants, max_curve_difference
+
     fit = fit_constants(args.name, args.pmin_kpa * 1e3, args.pmax_kpa * 1e3, args.points, args.spacing)
     if args.json:
         sys.stdout.write(json.dumps({"gamma": fit.gamma, "C": fit.C}) + "\n")

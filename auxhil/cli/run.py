@@ -15,13 +15,16 @@ import argparse
 import logging
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from auxhil.cli.options import add_bus_options, add_config_options, add_dbc_option, load_with_options, overrides_of
 from auxhil.config import DEFAULT_CONFIG
 from auxhil.errors import AuxhilError, ConfigError
 from auxhil.runtime.busparams import BusParams
-from auxhil.runtime.control import ControlOptions, parse_address
 from auxhil.scenario import bundled_scenario, load_scenario
+
+if TYPE_CHECKING:
+    from auxhil.runtime.control import ControlOptions
 
 LOG = logging.getLogger(__name__)
 
@@ -110,6 +113,9 @@ def _run(args: argparse.Namespace) -> int:
 
 def _control_options(args: argparse.Namespace) -> ControlOptions | None:
     """The ``--control*`` flags as options for the daemon (None without ``--control``)."""
+    # lazily: the control plane is imported with the daemon; every other subcommand's parser does without it
+    from auxhil.runtime.control import ControlOptions, parse_address
+
     if args.control is None:
         if args.control_token_file or args.control_allow_remote or args.control_allow_host:
             raise ConfigError(["--control-*: expected --control [HOST:]PORT with them, but got no --control"])
