@@ -19,8 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import cantools
-
+from auxhil.bus import dbcstore
 from auxhil.bus.e2e import E2ESpec
 from auxhil.bus.e2ewire import resolve_e2e
 from auxhil.bus.layout import frame_key, signal_limits
@@ -196,7 +195,7 @@ def load_database(path: Path, strict: bool = False) -> Any:
     key = (str(path.resolve()), st.st_mtime_ns, st.st_size, strict)
     db = _DB_CACHE.get(key)
     if db is None:
-        db = cantools.database.load_file(str(path), strict=strict)
+        db = dbcstore.load_file(path, strict=strict)  # parsed once, then kept between processes
         if len(_DB_CACHE) > 16:
             _DB_CACHE.clear()
             _INVALID.clear()
