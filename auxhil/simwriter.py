@@ -34,7 +34,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from auxhil.errors import AuxhilError
 from auxhil.lazyimport import lazy
 from auxhil.simplot import PlotFigure, reduced, write_plot
 from auxhil.simulate import SimResult, csv_rows, write_csv
@@ -49,6 +48,9 @@ LOG = logging.getLogger(__name__)
 
 #: rows x columns from which the CSV alone is worth a worker (~0.1 s of formatting; a fork costs ~10 ms)
 WORKER_VALUES = 200_000
+#: longest wait for the worker after the run, s (its rest is the last rows and the figure's draw: ~0.3 s);
+#: a worker still busy then is ended and its files are written by the run's process
+WAIT_S = 120.0
 
 
 @dataclass(frozen=True)
@@ -102,6 +104,7 @@ class SimOutputs:
         if self._worker is not None and self._worker.is_alive():
             self._worker.terminate()
             self._worker.join()
+            _part(self.csv_path).unlink(missing_ok=True)
         if self._conn is not None:
             self._conn.close()
             self._conn = None
@@ -118,12 +121,17 @@ class SimOutputs:
         if self._conn is not None:
             LOG.debug("run done, waiting for the output worker")
             try:
-                done = set(self._conn.recv())
+                if self._conn.poll(WAIT_S):
+                    done = set(self._conn.recv())
+                else:
+                    LOG.warning("the output worker took more than %.0f s; writing its files here", WAIT_S)
             except (EOFError, OSError):
                 LOG.debug("the output worker ended before its files were written; writing them here")
             self._conn.close()
-            self._worker.join()
             self._conn = None
+            if self._worker.is_alive() and not done:
+                self._worker.terminate()
+            self._worker.join()
         written = [self.csv_path if "csv" in done else write_csv(result, self.csv_path)]
         if self.plot_path is not None:
             written.append(self.plot_path if "plot" in done else write_plot(result, self.plot_path, self.title))
@@ -147,7 +155,7 @@ def _work(conn: Connection, rows: _Rows, csv_path: Path, plot_path: Path | None,
             figure.save(plot_path)
             done.append("plot")
             LOG.debug("output worker: wrote %s", plot_path)
-    except (EOFError, OSError, AuxhilError, ValueError) as err:  # the parent writes what is missing
+    except Exception as err:  # whatever failed here is written again by the parent, which raises it there
         LOG.debug("output worker: %s", err)
     with contextlib.suppress(OSError):
         conn.send(done)
@@ -155,13 +163,19 @@ def _work(conn: Connection, rows: _Rows, csv_path: Path, plot_path: Path | None,
 
 
 def _prepared(rows: _Rows, title: str) -> PlotFigure | None:
+    """The figure laid out and drawn empty, or None (the parent then draws it and raises what fails)."""
     try:
         figure = PlotFigure(rows.columns, rows.units, title)
         figure.warm()
-    except AuxhilError as err:
+    except Exception as err:  # the CSV is still this worker's to write
         LOG.debug("output worker: no plot (%s)", err)
         return None
     return figure
+
+
+def _part(path: Path) -> Path:
+    """Where the worker writes the CSV until it is complete."""
+    return path.with_name(path.name + ".part")
 
 
 def _write_csv(conn: Connection, rows: _Rows, path: Path) -> None:
@@ -169,7 +183,7 @@ def _write_csv(conn: Connection, rows: _Rows, path: Path) -> None:
     n_rows = len(rows.data)
     written = 0
     path.parent.mkdir(parents=True, exist_ok=True)
-    part = path.with_name(path.name + ".part")
+    part = _part(path)
     try:
         with part.open("w", encoding="utf-8", newline="\n") as fh:
             fh.write(",".join(rows.columns) + "\n")
