@@ -97,20 +97,23 @@ def test_unknown_devices_are_refused() -> None:
         build_vector_plant(_configs()[:2], devices=("pump", "fan"))
 
 
-def test_the_whole_plant_equals_single_plants_the_alternator_looped() -> None:
-    """Compressor and pump as arrays, the alternator as N scalar models inside the same step: every output
-    of every plant equals ``build_plant``'s: rtol 1e-12, with an absolute 1e-9 for the torques passing through
-zero (the compressor kernel's tolerance, see tests/devices/test_compressor_vector.py); the alternator's own
-outputs bit for bit (the same scalar code on the same inputs)."""
+@pytest.mark.parametrize("looped", [(), ("alternator",)])
+def test_the_whole_plant_equals_single_plants(looped: tuple[str, ...]) -> None:
+    """Every device as arrays (or the alternator as N scalar models inside the same step, ``looped``): every
+    output of every plant equals ``build_plant``'s: rtol 1e-12, with an absolute 1e-9 for the quantities
+    passing through zero (the compressor kernel's tolerance, see tests/devices/test_compressor_vector.py;
+    the alternator's, tests/devices/alternator/test_vector_alternator.py); a looped alternator's own outputs
+    bit for bit (the same scalar code on the same inputs)."""
     rng = np.random.default_rng(11)
     configs = [load_config(None, {
         "belt.alternator_speed_ratio": float(rng.uniform(2.5, 3.2)),
         "belt.compressor_speed_ratio": float(rng.uniform(1.3, 1.7)),
         "alternator.inertia_kg_m2": float(rng.uniform(0.002, 0.003)),
         "compressor.bore_m": float(rng.uniform(0.026, 0.031)),
+        "battery.initial_soc": float(rng.uniform(0.2, 0.95)),
     }) for _ in range(4)]
-    vec = build_vector_plant(configs, devices=ALL_DEVICES)
-    assert looped_devices(vec) == ["alternator"]
+    vec = build_vector_plant(configs, devices=ALL_DEVICES, looped=looped)
+    assert looped_devices(vec) == list(looped)
     singles = [build_plant(c) for c in configs]
     assert vec.output_names == singles[0].output_names
     k = np.arange(4)
@@ -120,10 +123,10 @@ outputs bit for bit (the same scalar code on the same inputs)."""
              "ac_duty": np.full(4, 0.6), "electrical_load_w": 600.0 + 400.0 * np.sin(2.0 * t + k),
              "pump_valve_duty": np.full(4, 0.5), "steering_torque_nm": 4.0 * np.sin(t - k)}
         out = vec.step(u)
-        for i, plant in enumerate(singles):
-            ref = plant.step({name: float(v[i]) for name, v in u.items()})
-            for name in vec.output_names:
-                if name.startswith(("alt_", "battery_")):
-                    assert out[name][i] == ref[name], name
-                else:
-                    assert_allclose(out[name][i], ref[name], rtol=1e-12, atol=1e-9, err_msg=f"{name} {i} {tick}")
+        refs = [plant.step({name: float(v[i]) for name, v in u.items()}) for i, plant in enumerate(singles)]
+        for name in vec.output_names:
+            ref = [r[name] for r in refs]
+            if looped and name.startswith(("alt_", "battery_")):
+                assert out[name].tolist() == ref, name
+            else:
+                assert_allclose(out[name], ref, rtol=1e-12, atol=1e-9, err_msg=f"{name} {tick}")
