@@ -34,7 +34,8 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import IO, TYPE_CHECKING, Any
 
-from auxhil.batch.tasks import CACHE, ConfigSpec, Task, TaskOutcome, error_rows, run_task
+from auxhil.batch.tasks import CACHE, ConfigSpec, Task, TaskOutcome
+from auxhil.batch.vector import ChunkTask, run_unit, unit_error_parts
 from auxhil.errors import AuxhilError, ConfigError, MissingExtraError
 from auxhil.plant.base import Fidelity
 
@@ -147,18 +148,19 @@ class ProgressLine:
         self.stream.flush()
 
 
-def _outcome(future: Any, task: Task) -> TaskOutcome:
+def _outcome(future: Any, task: Task | ChunkTask) -> TaskOutcome:
     try:
         result: TaskOutcome = future.result()
     # a lost worker (KilledWorker after its retries) or a crash of the task itself: a row, not the end of the batch
     except Exception as err:
-        return TaskOutcome(task.index, error_rows(task, f"{type(err).__name__}: {err}"), math.nan, False, 0)
+        parts = unit_error_parts(task, f"{type(err).__name__}: {err}")
+        return TaskOutcome(task.index, [r for _, rows in parts for r in rows], math.nan, False, 0, parts=parts)
     return result
 
 
 def run_batch(
     client: Client,
-    tasks: Sequence[Task],
+    tasks: Sequence[Task | ChunkTask],
     writer: ResultWriter,
     *,
     retries: int = 2,
@@ -170,13 +172,14 @@ def run_batch(
     token = uuid.uuid4().hex[:12]
     start = time.perf_counter()
     futures = {
-        client.submit(run_task, t, retries=retries, key=f"auxhil-{t.kind}-{token}-{t.index}", pure=False): t
-        for t in tasks
+        client.submit(run_unit, t, retries=retries, key=f"auxhil-{t.kind}-{token}-{i}", pure=False): t
+        for i, t in enumerate(tasks)
     }
     try:
         for future in as_completed(futures):
             outcome = _outcome(future, futures[future])
-            writer.add(outcome.index, outcome.rows)
+            for index, rows in outcome.parts or ((outcome.index, outcome.rows),):
+                writer.add(index, rows)
             future.release()
             report.done += 1
             report.errors += any(r.get("status") == "error" for r in outcome.rows)

@@ -15,11 +15,15 @@ parameter keys to vary::
       seed: 0                   # default 0
       centered: false           # true: every point at the middle of its stratum
       params: {pump.efficiency: [0.8, 0.9]}   # [low, high]; two integers give integers
-    options: {fidelity: hil, shift: 0, max_shift_s: 0.5, rel_floor: 0.01, signals: [...], skip_bad: false}
+    options: {fidelity: hil, shift: 0, max_shift_s: 0.5, rel_floor: 0.01, signals: [...], skip_bad: false,
+              chunk_points: 512}
 
 Paths are relative to the SWEEP file.  Each task is one point on one log or
 scenario; with scenarios each task simulates it and its rows are statistics
-of the outputs (:mod:`auxhil.batch.tasks`).  The file, and every point's
+of the outputs (:mod:`auxhil.batch.tasks`).  A hil scenario without faults
+has its points grouped into chunks of at most ``options.chunk_points`` (512;
+1 = a task per point), each chunk one task that steps its points as one
+vector plant (:mod:`auxhil.batch.vector`), with the same rows.  The file, and every point's
 parameter set, is checked before anything runs: the first problem is refused
 in one line that names its key path.
 
@@ -41,6 +45,7 @@ from typing import Any
 import numpy as np
 
 from auxhil.batch.tasks import ConfigSpec, Kind, Task, TaskOptions
+from auxhil.batch.vector import CHUNK_POINTS, ChunkTask, chunk_tasks
 from auxhil.config import Config, load_config, read_yaml
 from auxhil.errors import ConfigError
 from auxhil.replay import log_files
@@ -56,7 +61,7 @@ LHS_METHOD = "scipy.stats.qmc.LatinHypercube" if qmc is not None else "numpy per
 
 SWEEP_KEYS = ("logs", "scenarios", "run", "config", "set", "grid", "lhs", "options")
 LHS_KEYS = ("points", "seed", "centered", "params")
-OPTION_KEYS = ("fidelity", "shift", "max_shift_s", "rel_floor", "signals", "skip_bad")
+OPTION_KEYS = ("fidelity", "shift", "max_shift_s", "rel_floor", "signals", "skip_bad", "chunk_points")
 
 
 @dataclass(frozen=True)
@@ -76,8 +81,21 @@ class Sweep:
     options: TaskOptions
     #: the base parameter set of logs (None with scenarios: each brings its own)
     base: ConfigSpec | None
+    #: scenarios whose points run in chunks on the vector plant (hil, no faults)
+    vector_paths: frozenset[Path] = frozenset()
+    #: most points per chunk (1: a task per point)
+    chunk_points: int = CHUNK_POINTS
 
-    def tasks(self) -> list[Task]:
+    def tasks(self) -> list[Task | ChunkTask]:
+        """What is submitted: :meth:`singles`, with the points of each :attr:`vector_paths` scenario in chunks."""
+        singles = self.singles()
+        if self.chunk_points <= 1 or not self.vector_paths:
+            return list(singles)
+        chunked = chunk_tasks([t for t in singles if Path(t.path) in self.vector_paths], self.chunk_points)
+        rest: list[Task | ChunkTask] = [t for t in singles if Path(t.path) not in self.vector_paths]
+        return [*chunked, *rest]
+
+    def singles(self) -> list[Task]:
         """One task per point and log or scenario, point by point."""
         out: list[Task] = []
         for i, point in enumerate(self.points):
@@ -196,6 +214,7 @@ def _options(value: Any, kind: Kind, source: str) -> TaskOptions:
         "rel_floor": (lambda v: _is_num(v) and 0 <= v < 1, "a number in [0, 1)"),
         "signals": (lambda v: isinstance(v, list) and all(isinstance(s, str) for s in v), "a list of output names"),
         "skip_bad": (lambda v: isinstance(v, bool), "true or false"),
+        "chunk_points": (lambda v: isinstance(v, int) and not isinstance(v, bool) and v >= 1, "an integer >= 1"),
     }
     for key, v in value.items():
         if key not in checks:
@@ -276,6 +295,7 @@ def sweep_from_data(data: Any, source: str = "<sweep>", base_dir: Path | None = 
     options = _options(data.get("options"), kind, source)
     paths = _paths(data, what, base_dir, source)
     base: ConfigSpec | None = None
+    vector: set[Path] = set()
     if kind == "simulate":
         for j, path in enumerate(paths):
             try:
@@ -283,11 +303,14 @@ def sweep_from_data(data: Any, source: str = "<sweep>", base_dir: Path | None = 
             except ConfigError as err:
                 raise _refuse(f"scenarios[{j}]: {err}", source) from err
             _check_points(scenario.config, section, params, points, source, f", scenario {j}")
+            if (options.fidelity or scenario.fidelity) == "hil" and not scenario.faults:
+                vector.add(path)
     else:
         config = _base_config(data, base_dir, source)
         _check_points(config, section, params, points, source)
         base = ConfigSpec.of(config)  # its raw data holds the fixed overrides already
-    return Sweep(source, kind, paths, params, tuple(points), design, options, base)
+    chunk = (data.get("options") or {}).get("chunk_points", CHUNK_POINTS)
+    return Sweep(source, kind, paths, params, tuple(points), design, options, base, frozenset(vector), chunk)
 
 
 def load_sweep(path: str | Path) -> Sweep:

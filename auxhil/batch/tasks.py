@@ -144,6 +144,8 @@ class TaskOutcome:
     plant_cached: bool = False
     #: the task's CPU time on the worker, s (against ``run_s``: what the machine's load took)
     cpu_s: float = math.nan
+    #: a unit of several tasks (:class:`auxhil.batch.vector.ChunkTask`): each task's index and rows
+    parts: tuple[tuple[int, list[dict[str, Any]]], ...] = ()
 
 
 class WorkerCache:

@@ -419,7 +419,7 @@ class VectorAlternatorHil:
                   ) / denom
         v_next = np.where(v_next < 0.0, 0.0, v_next)
         i_batt = (v_next - e_batt) / self._r0
-        battery = (s[SOC], s[V_RC], s[CHARGE] + i_batt * h, s[ELAPSED] + h, s[OCV])
+        battery: tuple[Array, ...] = (s[SOC], s[V_RC], s[CHARGE] + i_batt * h, s[ELAPSED] + h, s[OCV])
         due = x.tick % divider == 0
         if due.any():
             battery = self._slow_step(due, *battery[:4])
