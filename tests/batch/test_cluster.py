@@ -22,7 +22,7 @@ distributed = pytest.importorskip("distributed")
 from auxhil.batch import cluster  # noqa: E402
 from auxhil.batch.results import ResultWriter, columns_for, read_rows  # noqa: E402
 from auxhil.batch.sweep import load_sweep  # noqa: E402
-from auxhil.batch.tasks import ConfigSpec, Task, TaskOptions, TaskOutcome  # noqa: E402
+from auxhil.batch.tasks import ConfigSpec, Task, TaskOptions, TaskOutcome, run_task  # noqa: E402
 from auxhil.config import load_config  # noqa: E402
 
 from .logs import write_measured_log  # noqa: E402
@@ -159,6 +159,27 @@ def test_sweep_on_the_cluster_scales_the_measurement(dask_cluster: DaskCluster, 
     assert [(r["point"], r["mapping.measured.alt_current_a.factor"]) for r in rows] == [(0, 1.0), (1, 2.0)]
     assert rows[0]["mre"] < 1e-3
     assert rows[1]["mre"] == pytest.approx(0.5, abs=2e-3)
+
+
+def test_a_scenario_sweep_runs_in_chunks_on_the_cluster(dask_cluster: DaskCluster, tmp_path: Path) -> None:
+    # six points of a hil scenario: two chunk tasks of three points, each stepped as one vector plant on a
+    # worker; every point's rows equal its single-plant task's (tests/batch/test_vector.py holds the tolerance)
+    (tmp_path / "idle.yaml").write_text(yaml.safe_dump({"duration_s": 0.05, "inputs": {"electrical_load_w": 900}}))
+    path = tmp_path / "sweep.yaml"
+    path.write_text(yaml.safe_dump({"scenarios": ["idle.yaml"],
+                                    "grid": {"inputs.engine_speed_rpm": [800.0, 1500.0, 2200.0, 2900.0, 3600.0,
+                                                                         4300.0]}}))
+    sweep = load_sweep(path)
+    units = sweep.tasks()
+    writer = ResultWriter(tmp_path / "out", columns_for(sweep.kind, sweep.params))
+    with distributed.Client(dask_cluster.address, timeout=30) as client:
+        report = cluster.run_batch(client, units, writer)
+    rows = read_rows(writer.finish().parquet)
+    assert len(units) == 2 and report.done == 2 and report.errors == 0
+    singles = [r for t in sweep.singles() for r in run_task(t).rows]
+    assert [(r["point"], r["signal"]) for r in rows] == [(r["point"], r["signal"]) for r in singles]
+    for r, q in zip(rows, singles):
+        assert r["mean"] == pytest.approx(q["mean"], rel=1e-12, abs=1e-9), (r["point"], r["signal"])
 
 
 def test_a_worker_killed_mid_batch_loses_no_row(dask_cluster: DaskCluster, logs: list[Path],
