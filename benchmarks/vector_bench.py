@@ -1,17 +1,20 @@
 """Vectorised batch plant: hil plants per core in real time, against the same plants stepped one by one.
 
-Plants of belt + hil compressor + hil pump (the devices with an array kernel), parameters varied per plant
-(compressor bore, pump relief pressure: 100 distinct points, repeated beyond 100 plants to keep the set-up
-short; the step's cost does not depend on whether the points differ).  For each ``N``: one ``VectorPlant``
-of ``N`` plants stepped ``--steps`` times with array inputs; CPU seconds per step (median of ``--runs``) and
+Plants of belt + hil compressor + hil pump (``array`` rows), or the whole hil plant with the alternator
+(``whole`` rows, ``--alternator``), parameters varied per plant (compressor bore, pump relief pressure,
+alternator stator resistance: 100 distinct points, repeated beyond 100 plants to keep the set-up short; the
+step's cost does not depend on whether the points differ).  For each ``N``: one ``VectorPlant`` of ``N``
+plants stepped ``--steps`` times with array inputs; CPU seconds per step (median of ``--runs``) and
 ``plants in real time per core = N * h / (CPU seconds per step)``.  The reference is ``--singles`` single
 ``Plant`` objects of the same devices stepped one after the other (their cost is linear in their number,
 so one count gives the rate; ``ratio`` = cost per plant-step of the singles over the vector plant's).
 
-The alternator has no array kernel: ``--alternator`` adds the rows of the whole plant, the alternator
-stepped one by one inside the vector step, and the alternator's own cost per plant-step.
+``--old DIR`` (a tree of the package, e.g. ``git archive main | tar -x -C DIR``) measures the vector rows
+of both trees instead, interleaved run by run in fresh processes (``PYTHONPATH=DIR`` for the old one), and
+gives the medians and ``old / new``.
 
-Usage: ``.venv/bin/python benchmarks/vector_bench.py [--steps 300] [--runs 5] [--alternator] [--json]``
+Usage: ``.venv/bin/python benchmarks/vector_bench.py [--steps 300] [--runs 5] [--alternator] [--sizes N ...]
+[--old DIR] [--json]``
 """
 
 from __future__ import annotations
@@ -20,6 +23,8 @@ import argparse
 import json
 import os
 import statistics
+import subprocess
+import sys
 import time
 from collections.abc import Sequence
 
@@ -42,7 +47,9 @@ def _configs(n: int, points: int = 100) -> list[Config]:
         return [base]
     m = min(n, points)
     distinct = [config_from_data(base.raw, {"compressor.bore_m": 0.026 + 0.005 * k / (m - 1),
-                                            "pump.relief_pressure_bar": 70.0 + 40.0 * k / (m - 1)}, base.source)
+                                            "pump.relief_pressure_bar": 70.0 + 40.0 * k / (m - 1),
+                                            "alternator.stator_resistance_ohm": 0.015 + 0.01 * k / (m - 1)},
+                                 base.source)
                 for k in range(m)]
     return [distinct[k % m] for k in range(n)]
 
@@ -105,33 +112,78 @@ def _row(kind: str, n: int, cost: float, h: float, single_per_plant: float) -> d
             "plants_in_real_time": h / per_plant, "ratio_vs_singles": single_per_plant / per_plant}
 
 
+def _one_run(n: int, steps: int, whole: bool, old: str | None) -> float:
+    """One run (median of one) of ``vector_cost`` in a fresh process, on the old tree when ``old`` is given."""
+    env = dict(os.environ)
+    if old is not None:
+        env["PYTHONPATH"] = old + os.pathsep + env.get("PYTHONPATH", "")
+    cmd = [sys.executable, os.path.abspath(__file__), "--measure", str(n), "--steps", str(steps)]
+    if whole:
+        cmd.append("--alternator")
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True, env=env, cwd="/").stdout
+    return float(out.strip().splitlines()[-1])
+
+
+def compare(old: str, sizes: Sequence[int], steps: int, runs: int, whole: bool, h: float) -> list[dict[str, object]]:
+    """The vector rows of both trees, interleaved run by run: medians and old / new."""
+    rows: list[dict[str, object]] = []
+    for n in sizes:
+        new_t: list[float] = []
+        old_t: list[float] = []
+        for _ in range(runs):
+            new_t.append(_one_run(n, steps, whole, None))
+            old_t.append(_one_run(n, steps, whole, old))
+        new_c, old_c = statistics.median(new_t), statistics.median(old_t)
+        rows.append({"kind": "whole" if whole else "array", "plants": n, "new_us_per_plant_step": new_c / n * 1e6,
+                     "old_us_per_plant_step": old_c / n * 1e6, "new_plants_in_real_time": h * n / new_c,
+                     "old_plants_in_real_time": h * n / old_c, "old_over_new": old_c / new_c})
+    return rows
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=300)
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--singles", type=int, default=50)
     parser.add_argument("--sizes", type=int, nargs="+", default=list(SIZES))
-    parser.add_argument("--alternator", action="store_true", help="also the whole plant, the alternator looped")
+    parser.add_argument("--alternator", action="store_true", help="the whole plant, the alternator included")
+    parser.add_argument("--old", metavar="DIR", help="compare with the package tree in DIR, interleaved")
+    parser.add_argument("--measure", type=int, metavar="N", help=argparse.SUPPRESS)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
+    devices = ALL_DEVICES if args.alternator else ARRAY_DEVICES
+    if args.measure is not None:  # one run, for --old
+        print(vector_cost(args.measure, args.steps, 1, devices))
+        return
     h = load_config().runtime.frame_s
-    single = single_cost(args.singles, max(50, args.steps // 3), args.runs) / args.singles
-    rows = [_row("single", args.singles, single * args.singles, h, single)]
+    if args.old is not None:
+        rows = compare(args.old, args.sizes, args.steps, args.runs, args.alternator, h)
+        load = os.getloadavg()
+        if args.json:
+            print(json.dumps({"frame_s": h, "load_average": load, "rows": rows}, indent=1))
+            return
+        print(f"load average {load[0]:.1f} {load[1]:.1f} {load[2]:.1f}; frame {h * 1e3:.1f} ms; CPU time, "
+              f"medians of {args.runs} interleaved runs")
+        print(f"{'kind':>6} {'plants':>7} {'new us/plant-step':>18} {'old':>8} {'new plants RT':>14} {'old':>7} "
+              f"{'old/new':>8}")
+        for r in rows:
+            print(f"{r['kind']:>6} {r['plants']:7d} {r['new_us_per_plant_step']:18.3f} "
+                  f"{r['old_us_per_plant_step']:8.3f} {r['new_plants_in_real_time']:14.0f} "
+                  f"{r['old_plants_in_real_time']:7.0f} {r['old_over_new']:8.2f}")
+        return
+    single = single_cost(args.singles, max(50, args.steps // 3), args.runs, whole=args.alternator) / args.singles
+    kind = "whole" if args.alternator else "array"
+    rows = [_row(f"single {kind}", args.singles, single * args.singles, h, single)]
     for n in args.sizes:
-        rows.append(_row("vector", n, vector_cost(n, args.steps, args.runs, ARRAY_DEVICES), h, single))
-    if args.alternator:
-        whole = single_cost(args.singles, max(50, args.steps // 3), args.runs, whole=True) / args.singles
-        rows.append(_row("single+alt", args.singles, whole * args.singles, h, whole))
-        for n in (n for n in args.sizes if n <= 1000):
-            rows.append(_row("vector+alt", n, vector_cost(n, args.steps // 3, args.runs, ALL_DEVICES), h, whole))
+        rows.append(_row(f"vector {kind}", n, vector_cost(n, args.steps, args.runs, devices), h, single))
     load = os.getloadavg()
     if args.json:
         print(json.dumps({"frame_s": h, "load_average": load, "rows": rows}, indent=1))
         return
     print(f"load average {load[0]:.1f} {load[1]:.1f} {load[2]:.1f}; frame {h * 1e3:.1f} ms; CPU time")
-    print(f"{'kind':>11} {'plants':>7} {'us/step':>10} {'us/plant-step':>14} {'plants in RT/core':>18} {'ratio':>7}")
+    print(f"{'kind':>13} {'plants':>7} {'us/step':>10} {'us/plant-step':>14} {'plants in RT/core':>18} {'ratio':>7}")
     for r in rows:
-        print(f"{r['kind']:>11} {r['plants']:7d} {r['us_per_step']:10.1f} {r['us_per_plant_step']:14.3f} "
+        print(f"{r['kind']:>13} {r['plants']:7d} {r['us_per_step']:10.1f} {r['us_per_plant_step']:14.3f} "
               f"{r['plants_in_real_time']:18.0f} {r['ratio_vs_singles']:7.1f}")
 
 

@@ -298,7 +298,7 @@ class VectorCompressorHil:
         g2 = g.take(plants)
         comp2 = ~comp.ravel()[where]
         second = _stretch(g2, m1, vx.ravel()[where], vb.ravel()[where], comp2,
-                          (np.where(comp2, g2.v_r, g2.v_l), np.where(comp2, g2.p_r, g2.p_l)), poly)
+                          (_pick(comp2, g2.v_r, g2.v_l), _pick(comp2, g2.p_r, g2.p_l)), poly)
         mass = first.mass_kg.copy()
         work = first.work_j.copy()
         disc = first.discharged_kg.copy()
@@ -353,16 +353,25 @@ class VectorCompressorHil:
 
     def _friction(self, g: _Gas, m: Array, m_second: Array, cos_psi: Array, sin_psi: Array, dist: Array,
                   dtheta: Array, v_off: Array, k: Array, rt: Array, w: Array, wdot: Array) -> Array:
-        """Weighted ``sum |Q|`` at the Gauss points of the sweep, each with the pressure of its stretch, (N,)."""
-        ang = self._xi * dtheta  # (Q, 1, N)
-        ca, sa = np.cos(ang), np.sin(ang)
-        cos_q = cos_psi * ca - sin_psi * sa  # (Q, C, N)
-        sin_q = sin_psi * ca + cos_psi * sa
-        before = ang <= dist
-        mq = _pick(before, m, m_second)
-        p_q = self._pressure(g, mq, v_off + k * cos_q)
-        q_q = self._axial_force(p_q, rt, cos_q, sin_q, w, wdot)
-        return self._sum((self._wq * np.abs(q_q)).sum(axis=0))
+        """Weighted ``sum |Q|`` at the Gauss points of the sweep, each with the pressure of its stretch, (N,).
+
+        One Gauss point at a time on ``(C, N)`` arrays, summed in the points' order (as ``sum(axis=0)`` over
+        them): numpy's ``(Q, C, N)`` broadcasts of the ``(Q, 1, N)`` angles cost 2.5x the same arithmetic
+        on ``(C, N)`` rows, and this was half of the compressor's step (``benchmarks/vector_bench.py``).
+        """
+        ang = self._xi[:, 0, :] * dtheta  # (Q, N)
+        cas, sas = np.cos(ang), np.sin(ang)
+        terms = []
+        for ca, sa, a, wq in zip(cas, sas, ang, self._wq[:, 0, :]):
+            cos_q = cos_psi * ca - sin_psi * sa  # (C, N)
+            sin_q = sin_psi * ca + cos_psi * sa
+            mq = _pick(a <= dist, m, m_second)
+            p_q = self._pressure(g, mq, v_off + k * cos_q)
+            terms.append(wq * np.abs(self._axial_force(p_q, rt, cos_q, sin_q, w, wdot)))
+        total = terms[0]
+        for term in terms[1:]:
+            total = total + term
+        return self._sum(total)
 
     def _pressure(self, g: _Gas, m: Array, v: Array) -> Array:
         """:func:`.kernel.pressure`: ``C (v/m)^-gamma`` inside the valve pressures."""
