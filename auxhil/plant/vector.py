@@ -211,7 +211,8 @@ class VectorPlant:
 
     def _guard(self, device: VectorDevice, x: Any, y: dict[str, Array], i: int) -> tuple[Any, dict[str, Array]]:
         """Plants whose outputs or state are not finite: the device reset, its idle outputs published."""
-        total = sum(y.values())
+        # one stack and one reduction rather than an add per output (a device gives (N,) arrays)
+        total = np.stack(list(y.values())).sum(axis=0)
         ok = np.isfinite(total) & finite_plants(device, x)
         if ok.all():
             return x, y

@@ -257,6 +257,9 @@ class VectorAlternatorHil:
             above = q > hi + 1e-9
         q = np.where(below, lo, np.where(above, hi, np.minimum(np.maximum(q, lo), hi)))
         new_clamp = (below | above) & (request != last) & ~fallback
+        if not fallback.any():  # every plant on its LIN values (the masks below would keep them all)
+            return (q, u["alternator_lrc_s"], u["alternator_lrc_cutoff_rpm"], u["alternator_exc_limit_a"],
+                    x[CLAMPS] + new_clamp, request, timeout)
         return (
             np.where(fallback, self._default_setpoint, q),
             np.where(fallback, self._default_lrc, u["alternator_lrc_s"]),
@@ -280,11 +283,13 @@ class VectorAlternatorHil:
         raw = self._kp * err + x[INTEGRAL]
         rotor_rpm = w * RAD_S_TO_RPM
         fw = self._fw_drop
-        v_on = np.where(v_bplus > 0.1, v_bplus, 0.1)
-        r_field = np.where(r_f > 0.0, r_f, self._rotor_r)
+        v_on = np.maximum(v_bplus, 0.1)  # v if v > 0.1 else 0.1 (v is finite: the guard resets others)
+        r_field = r_f if (r_f > 0.0).all() else np.where(r_f > 0.0, r_f, self._rotor_r)
         cap = (limit * r_field + fw) / (v_on + fw)
-        cap = np.where(i_f > limit, cap - self._exc_gain * (i_f - limit), cap)
-        cap = np.where(cap < 0.0, 0.0, cap)
+        over = i_f > limit
+        if over.any():
+            cap = np.where(over, cap - self._exc_gain * (i_f - limit), cap)
+        cap = np.maximum(cap, 0.0)  # 0 if cap < 0 else cap (cap is finite)
         exc_limited = cap < 1.0
         ceiling = np.where(exc_limited, cap, 1.0)
         standstill = rotor_rpm < self._mech_rpm
@@ -315,9 +320,11 @@ class VectorAlternatorHil:
         if not on.any():
             zero = np.zeros(self.n)
             return zero, zero, zero
-        big = np.where(on, 1.0, 2.0)  # off plants look up a cell they do not use
-        a = np.where(on, a, big)
-        omega_e = np.where(on, omega_e, big)
+        every = bool(on.all())
+        if not every:
+            big = np.where(on, 1.0, 2.0)  # off plants look up a cell they do not use
+            a = np.where(on, a, big)
+            omega_e = np.where(on, omega_e, big)
         y = (np.log(r_s) - np.log(omega_e * self._phase_l) - m.y0) / m.y_step
         inside_b = (y > 0.0) & (y < m.j_top)
         j = np.where(inside_b, np.floor(y), np.where(y <= 0.0, 0.0, m.j_top - 1.0))
@@ -336,8 +343,11 @@ class VectorAlternatorHil:
         slope = np.where(outside | (sq <= 0.0), 0.0, (gb - ga) / m.x_step / (2.0 * sq))
         g = ga + fx * (gb - ga)
         hh = ha + fx * (hb - ha)
-        scale = np.where(on, psi / self._phase_l, 0.0)
-        return scale * g, r_s * scale * scale * hh, -scale * slope / np.where(on, v_b, 1.0)
+        scale = psi / self._phase_l
+        if not every:
+            scale = np.where(on, scale, 0.0)
+            v_b = np.where(on, v_b, 1.0)
+        return scale * g, r_s * scale * scale * hh, -scale * slope / v_b
 
     def _ocv(self, soc: Array) -> Array:
         """:meth:`BatteryParams.ocv` for every plant: linear between the table's points, held outside."""
@@ -366,6 +376,21 @@ class VectorAlternatorHil:
         return (soc, np.where(run, new_v_rc, v_rc), np.where(run, 0.0, charge), np.where(run, 0.0, elapsed),
                 self._ocv(soc))
 
+    def _loads(self, power: Array, v_dc: Array) -> tuple[Array, Array]:
+        """The loads' current and its conductance dI/dV: constant power above the voltage floor, a
+        resistance below it, nothing without demand (:func:`.loads.load_current`)."""
+        above = v_dc >= self._load_floor
+        drawing = power > 0.0
+        if above.all() and drawing.all():
+            i_load = power / v_dc
+            return i_load, -i_load / v_dc
+        v_safe = np.where(above, v_dc, 1.0)
+        i_above = power / v_safe
+        g_floor = power / self._load_floor_sq
+        g_load = np.where(above, -i_above / v_safe, g_floor)
+        i_load = np.where(above, i_above, np.where(v_dc > 0.0, g_floor * v_dc, 0.0))
+        return np.where(drawing, i_load, 0.0), np.where(drawing, g_load, 0.0)
+
     def _speed_terms(self, w: Array) -> tuple[Array, Array, Array, Array, Array]:
         """``(T_friction, tanh(w / w_s), G_s, G_r, G_d)`` at rotor speed ``w`` (>= 0)."""
         fade = np.tanh(w / self._friction_w)
@@ -392,29 +417,26 @@ class VectorAlternatorHil:
             psi = np.where(sat, psi / (1.0 + (i_f * self._inv_isat) ** self._sat_n) ** self._sat_inv_n, psi)
         # duty-averaged field voltage
         u_f = duty * v_dc
-        u_f = np.where(i_f > 0.0, u_f - (1.0 - duty) * self._fw_drop, u_f)
+        conducting = i_f > 0.0
+        fw_u = u_f - (1.0 - duty) * self._fw_drop
+        u_f = fw_u if conducting.all() else np.where(conducting, fw_u, u_f)
         i_f_next = i_f + h * (u_f - r_f * i_f) / self._rotor_l
         i_f_next = np.where(i_f_next > 0.0, i_f_next, 0.0)
         i_supply = duty * i_f
         i_bridge, p_cu, g_bridge = self._bridge(w, psi, v_dc, r_s)
         current_sq = p_cu / r_s
         turning = w > 0.0
-        torque_em = np.where(turning, ((v_dc + self._vd2) * i_bridge + p_cu) / np.where(turning, w, 1.0), 0.0)
+        if turning.all():
+            torque_em = ((v_dc + self._vd2) * i_bridge + p_cu) / w
+        else:
+            torque_em = np.where(turning, ((v_dc + self._vd2) * i_bridge + p_cu) / np.where(turning, w, 1.0), 0.0)
         # B+ node: backward Euler, linearised bridge and loads
-        power = u["electrical_load_w"]
-        above = v_dc >= self._load_floor
-        v_safe = np.where(above, v_dc, 1.0)
-        i_above = power / v_safe
-        g_floor = power / self._load_floor_sq
-        g_load = np.where(above, -i_above / v_safe, g_floor)
-        i_load = np.where(above, i_above, np.where(v_dc > 0.0, g_floor * v_dc, 0.0))
-        drawing = power > 0.0
-        i_load = np.where(drawing, i_load, 0.0)
-        g_load = np.where(drawing, g_load, 0.0)
+        i_load, g_load = self._loads(u["electrical_load_w"], v_dc)
         denom = c_h_g0 - g_bridge + g_load
         explicit = denom < c_h_g0_half  # a strongly negative load conductance: treat it explicitly
-        g_load = np.where(explicit, 0.0, g_load)
-        denom = np.where(explicit, c_h_g0 - g_bridge, denom)
+        if explicit.any():
+            g_load = np.where(explicit, 0.0, g_load)
+            denom = np.where(explicit, c_h_g0 - g_bridge, denom)
         v_next = (c_h * v_dc + i_bridge - g_bridge * v_dc - i_supply - i_load + g_load * v_dc + e_batt / self._r0
                   ) / denom
         v_next = np.where(v_next < 0.0, 0.0, v_next)
