@@ -16,13 +16,22 @@ Reports, as medians over ``--repeat`` runs:
 The batch rows also give the tasks' CPU seconds (summed over the workers) and how many tasks ran on a plant
 the worker kept: on a loaded machine the CPU seconds stay put while the wall times grow.
 
+``--sweep POINTS`` measures a scenario sweep instead: the batch alone (as ``batch`` above, on one
+LocalCluster of ``--workers`` workers, default 2) with a Latin hypercube of ``POINTS`` points over four parameters of a
+``--seconds`` hil scenario, its points in chunks on the vector plant (the default) against one task per
+point (``options.chunk_points: 1``), interleaved, medians of ``--repeat``; and the largest difference of
+the two ``results.csv`` (the CSV's 9 significant digits apart, they agree).
+
 Usage: ``.venv/bin/python benchmarks/batch_bench.py [--logs 8] [--seconds 60] [--repeat 3] [--logs-dir DIR] [--json]``
+or ``.venv/bin/python benchmarks/batch_bench.py --sweep 200 --seconds 10 [--workers 2] [--repeat 3] [--json]``
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import json
+import math
 import os
 import statistics
 import subprocess
@@ -98,6 +107,60 @@ def command_time(logs: list[Path], workers: int, out: Path) -> float:
     return time.perf_counter() - start
 
 
+def sweep_time(client: Any, sweep: Path, out: Path) -> tuple[float, float]:
+    """The sweep's batch alone on a running cluster (submission to the last row): wall and the tasks' CPU s."""
+    from auxhil.batch.sweep import load_sweep  # noqa: PLC0415  (only this mode needs it)
+
+    sw = load_sweep(sweep)
+    writer = ResultWriter(out, columns_for(sw.kind, sw.params))
+    report = cluster.run_batch(client, sw.tasks(), writer)
+    writer.finish()
+    return report.wall_s, report.task_cpu_s
+
+
+def _max_difference(a: Path, b: Path) -> float:
+    """The largest relative difference of the numeric cells of two ``results.csv`` (same rows)."""
+    with a.open() as fa, b.open() as fb:
+        worst = 0.0
+        for ra, rb in zip(csv.DictReader(fa), csv.DictReader(fb)):
+            for key in ("mean", "min", "max", "final"):
+                x, y = float(ra[key] or "nan"), float(rb[key] or "nan")
+                if x != y and not (math.isnan(x) and math.isnan(y)):
+                    worst = max(worst, abs(x - y) / max(abs(y), 1e-9))
+    return worst
+
+
+def sweep_figures(points: int, seconds: float, workers: int, repeat: int, root: Path) -> dict[str, Any]:
+    """A scenario sweep's command in chunks on the vector plant against one task per point."""
+    (root / "drive.yaml").write_text(json.dumps(_scenario(seconds, 0)))
+    params = {"alternator.stator_resistance_ohm": [0.015, 0.03], "battery.initial_soc": [0.3, 0.95],
+              "compressor.bore_m": [0.026, 0.031], "pump.relief_pressure_bar": [70.0, 110.0]}
+    files = {}
+    for label, chunk in (("vector", None), ("single", 1)):
+        data: dict[str, Any] = {"scenarios": ["drive.yaml"], "lhs": {"points": points, "params": params}}
+        if chunk is not None:
+            data["options"] = {"chunk_points": chunk}
+        files[label] = root / f"sweep-{label}.yaml"
+        files[label].write_text(json.dumps(data))
+    times: dict[str, list[float]] = {"vector": [], "single": []}
+    cpu: dict[str, list[float]] = {"vector": [], "single": []}
+    load: list[float] = []
+    with cluster.open_client(None, workers) as client:
+        for r in range(repeat):
+            for label in ("vector", "single"):
+                load.append(round(os.getloadavg()[0], 2))
+                wall, task_cpu = sweep_time(client, files[label], root / f"out-{label}-{r}")
+                times[label].append(round(wall, 2))
+                cpu[label].append(round(task_cpu, 2))
+    med = {k: statistics.median(v) for k, v in times.items()}
+    med_cpu = {k: statistics.median(v) for k, v in cpu.items()}
+    return {"points": points, "seconds": seconds, "workers": workers, "vector_s": med["vector"],
+            "single_s": med["single"], "speedup": med["single"] / med["vector"], "vector_task_cpu_s": med_cpu["vector"],
+            "single_task_cpu_s": med_cpu["single"], "runs": times, "load": load,
+            "max_relative_difference": _max_difference(root / "out-vector-0" / "results.csv",
+                                                       root / "out-single-0" / "results.csv")}
+
+
 def _set_cache(enabled: bool) -> None:
     from auxhil.batch import tasks  # noqa: PLC0415  (the worker's module (a name pickled by reference, not the client's CACHE)
 
@@ -140,8 +203,20 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--logs-dir", type=Path, default=None,
                         help="use the .blf logs of this folder (written there by an earlier run when it is empty)")
+    parser.add_argument("--sweep", type=int, metavar="POINTS", help="a scenario sweep of POINTS points instead")
+    parser.add_argument("--workers", type=int, default=2, help="workers of the --sweep runs")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
+    if args.sweep is not None:
+        with tempfile.TemporaryDirectory() as tmp:
+            f = sweep_figures(args.sweep, args.seconds, args.workers, args.repeat, Path(tmp))
+        if args.json:
+            print(json.dumps(f, indent=2))
+            return
+        print(f"sweep of {f['points']} points x {f['seconds']} s on {f['workers']} workers: vector chunks "
+              f"{f['vector_s']:.2f} s, one task per point {f['single_s']:.2f} s, {f['speedup']:.2f} x; "
+              f"runs {f['runs']}, load before each {f['load']}; results differ by {f['max_relative_difference']:.2g}")
+        return
     figures: dict[str, Any] = {"cores": os.cpu_count(), "logs": args.logs, "seconds": args.seconds}
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)

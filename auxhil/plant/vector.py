@@ -15,13 +15,14 @@ what :meth:`auxhil.plant.plant.Plant.step` does for each, in the same order:
 * a plant whose device outputs or state turn non-finite gets that device
   reset to its initial state and publishes its idle outputs (counted).
 
-A device with a vectorised kernel (``auxhil.devices.vector`` lists them) runs
-as arrays; the kernels stay beside their readable scalar models and are tested
-equal to them.  A device without one runs as ``N`` scalar models stepped one
-after the other inside the same step (:class:`LoopedDevice`), at the cost of a
-single plant's device each.  Belt, compressor and pump: about 700 plants per
-core in real time at ``N = 1000`` on a loaded machine, 17x the same plants
-stepped one by one (``benchmarks/vector_bench.py``, ``docs/speed.md``).
+A device with a vectorised kernel (``auxhil.devices.vector`` lists them: all
+three hil devices) runs as arrays; the kernels stay beside their readable
+scalar models and are tested equal to them.  A device without one runs as
+``N`` scalar models stepped one after the other inside the same step
+(:class:`LoopedDevice`), at the cost of a single plant's device each.  The
+whole hil plant: about 580 plants per core in real time at ``N = 5000`` on a
+loaded machine, 23x the same plants stepped one by one
+(``benchmarks/vector_bench.py --alternator``, ``docs/speed.md``).
 """
 
 from __future__ import annotations

@@ -29,7 +29,8 @@ and powers may differ from ``math``'s in the last bit, and the sums run in
 another order (``tests/devices/test_compressor_vector.py``).
 
 Speed: belt + compressor + pump, about 700 plants per core in real time at
-``N = 1000`` on a loaded 2-core machine, 17x the plants stepped one by one
+``N = 1000`` on a loaded 2-core machine, 17x the plants stepped one by one;
+the compressor is two thirds of the whole vector plant's step
 (``benchmarks/vector_bench.py``, ``docs/speed.md``).
 """
 
