@@ -43,7 +43,6 @@ from auxhil.devices.alternator.model import AlternatorModel, ElectricalParams
 from auxhil.devices.alternator.regulator import initial_regulator
 from auxhil.devices.alternator.thermal import FAN_EXPONENT
 from auxhil.errors import ModelError
-from auxhil.plant.base import MultiRate
 from auxhil.signals import RAD_S_TO_RPM, RPM_TO_RAD_S
 
 Array = np.ndarray
@@ -238,7 +237,8 @@ class VectorAlternatorHil:
         if memo[0] != h:
             alpha = _arr([1.0 - math.exp(-h / s) for s in self._v_filter_s])
             c_h = self._c_link / h
-            divider = np.array([MultiRate(divider=max(1, round(s / h))).divider for s in self._battery_step_s])
+            # AlternatorModel.battery_schedule(h).divider per plant
+            divider = np.array([max(1, round(s / h)) for s in self._battery_step_s])
             memo = (h, (alpha, c_h, c_h + self._g0, c_h + self._g0_half, divider))
             self._h_memo = memo
         return memo[1]
