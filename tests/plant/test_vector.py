@@ -1,4 +1,4 @@
-"""N plants as arrays equal N plants stepped one by one (pump and belt; the whole plant, the alternator looped).
+"""N plants as arrays equal N single plants (pump and belt; the whole plant, the alternator as arrays or looped).
 
 Tolerance rtol 1e-12: the kernels do the scalar arithmetic operation for operation, but numpy's ``exp``
 (valve and belt-filter gains) may differ from ``math.exp`` in the last bit, and that bit propagates.
