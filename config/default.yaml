@@ -82,12 +82,15 @@ mapping:
   # the LIN cluster: its LDF (frames join the databases' messages by name), the slave node the simulator is
   # (it answers the headers of the frames that node publishes), the schedule table the emulated master runs
   lin: {ldf: ../dbc/auxhil_regulator.ldf, node: REG, schedule: Normal}   # LIN 2.1 regulator cluster; null = none
-  timeout_cycles: 3.0   # cycle times; estimate: three missed frames = the sender is gone (one lost frame is not)
+  timeout_cycles: 3.0   # cycle times; [1, 100] (range: less than one cycle times out between two good frames; 100 cycles of a 1 s message is 100 s unnoticed); estimate: three missed frames = the sender is gone (one lost frame is not)
   strict: false         # false = load databases like cantools --no-strict, checking strictly only the messages used here
-  cycle_s: {}           # message: s; send period of a message the database gives no GenMsgCycleTime (else 0.1 s, warned)
+  cycle_s: {}           # message: s; each [0.0001, 60] (range: 0.1 ms is ~2 classic frames at 1 Mbit/s, 60 s slower than any cyclic message); send period of a message the database gives no GenMsgCycleTime (else 0.1 s, warned)
   # plant input: message, signal, bus (main | lin), factor (plant = factor x signal), timeout_s (s; null =
   # timeout_cycles x cycle time), alive (counter signal; null = none), fallback (plant unit; null = inputs section)
-  inputs:   # plant inputs not named here keep their inputs-section values
+  # ranges of each row: factor [-1e6, 1e6], not 0 (range: unit conversions are 1e-3 mA -> A, 1e3 kW -> W, 0.105 rpm -> rad/s,
+  # -1 a sign; 1e6 is the largest SI prefix step a database uses); timeout_s (0, 3600] (range: a sender silent for an
+  # hour is gone for any test); fallback within the input's physical range (auxhil.signals.INPUTS, e.g. rpm [0, 8000])
+  inputs:   # plant inputs not named here keep their inputs-section values; factor [-1e6, 1e6]; timeout_s (0, 3600]
     engine_speed_rpm: {message: ECU_EngineData, signal: EngineSpeed, bus: main, factor: 1.0, timeout_s: null, alive: EngineData_Alive, fallback: null}       # rpm; dbc/auxhil.dbc 0x100
     engine_torque_nm: {message: ECU_EngineData, signal: EngineTorque, bus: main, factor: 1.0, timeout_s: null, alive: EngineData_Alive, fallback: null}      # Nm
     electrical_load_w: {message: OP_Inputs, signal: ElectricalLoad, bus: main, factor: 1.0, timeout_s: null, alive: OpInputs_Alive, fallback: null}         # W; 0x130
@@ -102,7 +105,7 @@ mapping:
     pump_valve_duty: {message: ECU_PumpCommand, signal: PumpValveDuty, bus: main, factor: 1.0, timeout_s: null, alive: PumpCommand_Alive, fallback: null}    # 0..1; 0x120
     steering_torque_nm: {message: OP_Inputs, signal: SteeringTorque, bus: main, factor: 1.0, timeout_s: null, alive: OpInputs_Alive, fallback: null}         # Nm
   # simulator message: bus, alive (counter signal), signals (DBC signal: plant output), factors (signal: factor; absent = 1)
-  outputs:   # a canonical output the plant lacks (device not built) sends the signal's initial value
+  outputs:   # a canonical output the plant lacks (device not built) sends the signal's initial value; factors each [-1e6, 1e6], not 0 (as inputs' factor)
     SIM_Engine: {bus: main, alive: Engine_Alive, signals: {EngineSpeedSim: engine_speed_rpm}, factors: {}}   # 0x200, rpm
     SIM_Torques: {bus: main, alive: null, signals: {AcTorque: ac_torque_nm, AltTorque: alt_torque_nm}, factors: {}}   # 0x201, Nm; E2E P05 (its counter, no alive)
     SIM_LoadTorques: {bus: main, alive: null, signals: {PumpTorque: pump_torque_nm, CrankLoadTorque: crank_load_torque_nm}, factors: {}}   # 0x202, Nm; E2E P05
@@ -115,14 +118,14 @@ mapping:
   diagnostics: {message: SIM_Diagnostics, bus: main, alive: Diag_Alive, flags: DiagFlags, malformed: MalformedCount, remote: RemoteCount, error_frames: ErrorFrameCount, fd_frames: FdFrameCount, unknown_ids: UnknownIdCount, value_faults: ValueFaultCount, bus_errors: BusErrorCount}   # bus-health counters 0x2F1; null = none
   # AUTOSAR E2E per message (sent: counter + CRC after encoding; received: checked, a failed frame not used):
   # profile P02 (data_ids: 16 x 8 bit, by counter) or P05 (data_id: 16 bit); max_delta_counter (1 = no frame
-  # may be lost), timeout_s (s without a usable frame -> SIM_Status E2EFailed; null = none). Ids: estimate
+  # may be lost), timeout_s (s without a usable frame -> SIM_Status E2EFailed; (0, 3600]; null = none). Ids: estimate
   # (a project takes them from its E2E configuration)
   e2e:   # message name: its protection
     SIM_Torques: {profile: P05, data_id: 0x0201}       # 0x201 sent: CRC bytes 0-1, counter byte 2
     SIM_LoadTorques: {profile: P05, data_id: 0x0202}   # 0x202 sent
     ECU_AcCommand: {profile: P02, data_ids: [0x11, 0x12, 0x13, 0x14, 0x15, 0x16, 0x17, 0x18, 0x19, 0x1A, 0x1B, 0x1C, 0x1D, 0x1E, 0x1F, 0x20], max_delta_counter: 1, timeout_s: null}   # 0x110 received: CRC byte 0, counter byte 1 low nibble
   # plant output: measured signal in a recorded log, for `auxhil validate` (message, signal, bus, factor)
-  measured:   # a vehicle data logger's frames (dbc/auxhil.dbc VEH_Measurements, 0x300)
+  measured:   # a vehicle data logger's frames (dbc/auxhil.dbc VEH_Measurements, 0x300); factor [-1e6, 1e6], not 0 (as inputs' factor)
     alt_current_a: {message: VEH_Measurements, signal: MeasAltCurrent, bus: main, factor: 1.0}   # A
     battery_voltage_v: {message: VEH_Measurements, signal: MeasBatteryVoltage, bus: main, factor: 1.0}   # V
     crank_load_torque_nm: {message: VEH_Measurements, signal: MeasCrankLoadTorque, bus: main, factor: 1.0}   # Nm

@@ -1,8 +1,9 @@
-"""Every parameter of the compressor, pump, belt/engine, runtime and bus sections has a physical range.
+"""Every parameter of the compressor, pump, belt/engine, runtime, bus and mapping sections has a physical range.
 
 The range is written in the parameter's comment in ``config/default.yaml``
 (``[low, high]``, ``(`` / ``)`` for an open end, a bound may name a sibling
-key) and checked by the section's dataclass.  Walking the dataclasses, for
+key; a table's rows, e.g. ``mapping.inputs``, are ranged once in the table's comment, by field name) and
+checked by the section's dataclass.  Walking the dataclasses, for
 every number (and every number of a list) this test reads the documented
 range, asserts the shipped default lies inside it, and asserts that a value
 just beyond each end is refused by ``__post_init__`` naming the field: the
@@ -29,7 +30,7 @@ from auxhil.errors import ConfigError
 from auxhil.params import ParameterError
 
 #: the sections whose every number is ranged here
-SECTIONS = ("runtime", "belt", "bus", "pump", "compressor")
+SECTIONS = ("runtime", "belt", "bus", "pump", "compressor", "mapping")
 
 _NUMBER = r"[-+]?[0-9.]+(?:e[-+]?[0-9]+)?|[a-z_]+"
 _RANGE = re.compile(rf"(?:\b(?P<name>\w+) )?(?P<lb>[\[(])(?P<lo>{_NUMBER}), (?P<hi>{_NUMBER})(?P<hb>[\])])")
@@ -105,9 +106,15 @@ def _bound(token: str, owner: Any) -> float:
 def _documented(fld: _Field, comments: dict[str, str]) -> re.Match[str] | None:
     path = fld.path
     comment = comments.get(path)
-    if comment is None:  # a key of a flow mapping ({gamma: ..., C: ...}): its line's comment, by name
-        comment = comments.get(path.rsplit(".", 1)[0], "")
-        return next((m for m in _RANGE.finditer(comment) if m.group("name") == fld.name), None)
+    if comment is None:  # a key of a flow mapping ({gamma: ..., C: ...}): its line's comment, or its table's, by name
+        parts = path.split(".")[:-1]
+        while parts:
+            comment = comments.get(".".join(parts), "")
+            found = next((m for m in _RANGE.finditer(comment) if m.group("name") == fld.name), None)
+            if found is not None:
+                return found
+            parts.pop()
+        return None
     return next(_RANGE.finditer(comment), None)
 
 
@@ -165,7 +172,7 @@ def test_the_ranges_are_written_once_per_key() -> None:
     # the test above reads the first range of a comment: a second one would be ignored, so there is none
     comments = _comments()
     doubles = [p for p, c in comments.items() if p.split(".")[0] in SECTIONS and len(_RANGE.findall(c)) > 1
-               and not p.startswith("compressor.refrigerants.")]
+               and not p.startswith(("compressor.refrigerants.", "mapping."))]  # tables: ranges by field name
     assert doubles == []
 
 
@@ -182,3 +189,55 @@ def test_a_pump_inertia_of_1e308_is_refused_by_check_in_one_line(tmp_path: Path)
     lines = [line for line in proc.stderr.splitlines() if line.strip()]
     assert len(lines) == 1 and "pump.inertia_kg_m2: expected a number in [0.0, 0.1], but got 1e+308" in lines[0]
     assert "inertia_kg_m2: 1.2e-3          # kg m2 rotor + vanes + pulley; [0, 0.1]" in DEFAULT_CONFIG.read_text()
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "line"),
+    [
+        ("mapping.timeout_cycles", 101.0, "mapping.timeout_cycles: expected a number in [1, 100], but got 101.0"),
+        ("mapping.cycle_s", {"SIM_Pump": 61.0},
+         "mapping.cycle_s.SIM_Pump: expected a period in [0.0001, 60] s, but got 61.0"),
+        ("mapping.cycle_s", {"SIM_Pump": 1e-5},
+         "mapping.cycle_s.SIM_Pump: expected a period in [0.0001, 60] s, but got 1e-05"),
+        ("mapping.inputs.engine_speed_rpm.factor", 1e308,
+         "mapping.inputs.engine_speed_rpm.factor: expected a number in [-1e+06, 1e+06] other than 0, but got 1e+308"),
+        ("mapping.inputs.engine_speed_rpm.timeout_s", 3601.0,
+         "mapping.inputs.engine_speed_rpm.timeout_s: expected a number in (0, 3600] s or null, but got 3601.0"),
+        ("mapping.inputs.engine_speed_rpm.fallback", 9000.0,
+         "mapping.inputs.engine_speed_rpm.fallback: expected a number in [0, 8000] rpm (the input's physical range), "
+         "'hold' or null, but got 9000.0"),
+        ("mapping.inputs.steering_torque_nm.fallback", -21.0,
+         "mapping.inputs.steering_torque_nm.fallback: expected a number in [-20, 20] Nm (the input's physical range), "
+         "'hold' or null, but got -21.0"),
+        ("mapping.outputs.SIM_Pump.factors", {"PumpPressure": -2e6},
+         "mapping.outputs.SIM_Pump.factors.PumpPressure: expected a number in [-1e+06, 1e+06] other than 0, but got "
+         "-2000000.0"),
+        ("mapping.measured.alt_current_a.factor", 0.0,
+         "mapping.measured.alt_current_a.factor: expected a number in [-1e+06, 1e+06] other than 0, but got 0.0"),
+    ],
+)
+def test_a_mapping_number_out_of_its_range_is_one_line_naming_its_key(key: str, value: Any, line: str) -> None:
+    with pytest.raises(ConfigError) as info:
+        load_config(None, {key: value})
+    assert list(info.value.problems) == [line]
+
+
+def test_the_mapping_ranges_hold_the_shipped_values_and_their_ends() -> None:
+    base = load_config()
+    for key, value in (("mapping.timeout_cycles", 1.0), ("mapping.timeout_cycles", 100.0),
+                       ("mapping.cycle_s", {"SIM_Pump": 1e-4}), ("mapping.cycle_s", {"SIM_Pump": 60.0}),
+                       ("mapping.inputs.engine_speed_rpm.factor", -1e6),
+                       ("mapping.inputs.engine_speed_rpm.timeout_s", 3600.0),
+                       ("mapping.inputs.engine_speed_rpm.fallback", 8000.0),
+                       ("mapping.inputs.engine_speed_rpm.fallback", "hold")):
+        assert load_config(None, {key: value}).raw != base.raw
+
+
+def test_an_e2e_timeout_beyond_an_hour_is_refused_at_resolve_naming_its_key() -> None:
+    from auxhil.bus.codec import Codec  # noqa: PLC0415 - only this test needs the databases
+
+    config = load_config(None, {"mapping.e2e.ECU_AcCommand.timeout_s": 3601.0})
+    with pytest.raises(ConfigError) as info:
+        Codec.from_config(config, ("ac_torque_nm",))
+    assert "mapping.e2e.ECU_AcCommand.timeout_s: expected a time in (0, 3600] s or null, but got 3601.0" in str(
+        info.value)

@@ -356,9 +356,10 @@ def _data_ids(key: str, profile: E2EProfile, entry: Mapping[str, object], proble
 def _timeout(key: str, value: object, problems: list[str]) -> float | None:
     if value is None:
         return None
-    if isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value) and value > 0:
+    # range (0, 3600] s: a protected message silent for an hour is gone for any test run
+    if isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value) and 0 < value <= 3600:
         return float(value)
-    problems.append(f"{key}.timeout_s: expected a time > 0 s or null, but got {value!r}")
+    problems.append(f"{key}.timeout_s: expected a time in (0, 3600] s or null, but got {value!r}")
     return None
 
 

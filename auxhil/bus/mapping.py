@@ -45,9 +45,31 @@ Role = Literal["main", "lin"]
 ROLES: tuple[str, ...] = ("main", "lin")
 
 
+#: largest magnitude of a unit factor (plant value = factor x signal value), -: a unit conversion between a
+#: database's unit and the plant's is 1e-3 (mA -> A), 1e3 (kW -> W), 0.1047 (rpm -> rad/s) or a sign; 1e6 covers
+#: any SI prefix step a database uses (uA -> A), beyond it the "factor" is a mistake, not a unit
+FACTOR_MAX = 1e6
+#: longest receive timeout and E2E timeout, s: a sender silent for an hour is gone for any test run
+TIMEOUT_MAX_S = 3600.0
+#: most cycle times a receive timeout may span (``timeout_cycles``), -: 100 missed frames of a 10 ms message is
+#: 1 s without a command, of a 1 s message 100 s; beyond it a lost sender is no longer noticed in a test
+TIMEOUT_CYCLES_MAX = 100.0
+#: send periods (``cycle_s``), s: 0.1 ms is about two classic frames at 1 Mbit/s (a faster period floods the
+#: bus), 60 s is slower than any cyclic ECU message
+CYCLE_MIN_S = 1e-4
+CYCLE_MAX_S = 60.0
+
+
+def _factor_problem(factor: object) -> str | None:
+    """The problem with a unit factor, or None: a number in [-FACTOR_MAX, FACTOR_MAX] other than 0."""
+    ok = isinstance(factor, int | float) and math.isfinite(factor) and factor != 0.0 and abs(factor) <= FACTOR_MAX
+    return None if ok else f"expected a number in [{-FACTOR_MAX:g}, {FACTOR_MAX:g}] other than 0, but got {factor!r}"
+
+
 def _check_factor(problems: list[tuple[str, str]], factor: float) -> None:
-    if not (math.isfinite(factor) and factor != 0.0):
-        problems.append(("factor", f"expected a finite number other than 0, but got {factor!r}"))
+    problem = _factor_problem(factor)
+    if problem is not None:
+        problems.append(("factor", problem))
 
 
 @dataclass(frozen=True)
@@ -60,14 +82,15 @@ class InputMap:
     signal: str
     #: bus role the message arrives on: ``main`` or ``lin``
     bus: Role
-    #: plant value = factor x decoded signal value (1.0 when the units agree)
+    #: plant value = factor x decoded signal value (1.0 when the units agree), -; range [-1e6, 1e6], not 0
     factor: float
-    #: receive timeout, s; null = ``mapping.timeout_cycles`` x the message's cycle time
+    #: receive timeout, s; null = ``mapping.timeout_cycles`` x the message's cycle time; range (0, 3600]
     timeout_s: float | None
     #: the message's alive-counter signal; null = the message has none
     alive: str | None
     #: value after a timeout, in the plant input's unit; null = the ``inputs`` section's value;
-    #: ``hold`` = keep the last value received (still flagged as timed out)
+    #: ``hold`` = keep the last value received (still flagged as timed out); range: the input's physical range
+    #: (:data:`auxhil.signals.INPUTS`, checked by :class:`MappingParams`)
     fallback: float | Literal["hold"] | None
     #: true = accept the signal's unit even where it contradicts the plant input's (``auxhil check``)
     unit_ok: bool = False
@@ -75,8 +98,9 @@ class InputMap:
     def __post_init__(self) -> None:
         problems: list[tuple[str, str]] = []
         _check_factor(problems, self.factor)
-        if self.timeout_s is not None and not (math.isfinite(self.timeout_s) and self.timeout_s > 0):
-            problems.append(("timeout_s", f"expected a number > 0 or null, but got {self.timeout_s!r}"))
+        if self.timeout_s is not None and not (math.isfinite(self.timeout_s) and 0 < self.timeout_s <= TIMEOUT_MAX_S):
+            problems.append(("timeout_s", f"expected a number in (0, {TIMEOUT_MAX_S:g}] s or null, but got "
+                                          f"{self.timeout_s!r}"))
         if isinstance(self.fallback, float) and math.isnan(self.fallback):
             problems.append(("fallback", f"expected a number or null, but got {self.fallback!r}"))
         if problems:
@@ -93,7 +117,7 @@ class OutputMessageMap:
     alive: str | None
     #: database signal name -> plant output name
     signals: Mapping[str, str]
-    #: database signal name -> factor (plant value = factor x signal value); absent = 1
+    #: database signal name -> factor (plant value = factor x signal value), -; absent = 1; range [-1e6, 1e6], not 0
     factors: Mapping[str, float]
     #: true = accept the signals' units even where they contradict the plant outputs' (``auxhil check``)
     unit_ok: bool = False
@@ -101,8 +125,9 @@ class OutputMessageMap:
     def __post_init__(self) -> None:
         problems: list[tuple[str, str]] = []
         for name, factor in self.factors.items():
-            if not (math.isfinite(factor) and factor != 0.0):
-                problems.append((f"factors.{name}", f"expected a finite number other than 0, but got {factor!r}"))
+            problem = _factor_problem(factor)
+            if problem is not None:
+                problems.append((f"factors.{name}", problem))
             elif name not in self.signals:
                 problems.append((f"factors.{name}", "expected a signal named in signals, but got an unmapped one"))
         if problems:
@@ -170,7 +195,7 @@ class MeasuredMap:
     signal: str
     #: bus role (for a log: which channel role it was recorded on; logs are read as ``main``)
     bus: Role
-    #: plant value = factor x decoded signal value
+    #: plant value = factor x decoded signal value, -; range [-1e6, 1e6], not 0
     factor: float
 
     def __post_init__(self) -> None:
@@ -198,7 +223,7 @@ class MappingParams:
 
     #: database files, relative to the parameter file that names them
     databases: tuple[str, ...]
-    #: default receive timeout in cycle times of the input's message
+    #: default receive timeout in cycle times of the input's message, -; range [1, 100]
     timeout_cycles: float
     #: plant input name -> where it comes from (inputs not named keep their defaults)
     inputs: Mapping[str, InputMap]
@@ -211,7 +236,8 @@ class MappingParams:
     #: plant output name -> measured signal in a log
     measured: Mapping[str, MeasuredMap]
     #: message name -> send period, s, for any message a side sends (outputs, status, the emulated ECU's
-    #: commands); a message not named here is sent at its database cycle time, or every 0.1 s (with a warning)
+    #: commands); a message not named here is sent at its database cycle time, or every 0.1 s (with a warning);
+    #: range [0.0001, 60] s each
     cycle_s: Mapping[str, float] = field(default_factory=dict)
     #: true = load the databases strictly (cantools' default: overlapping signals anywhere refuse the file);
     #: false = like ``cantools --no-strict``, with only the messages the mapping uses checked strictly
@@ -225,14 +251,23 @@ class MappingParams:
         problems: list[tuple[str, str]] = []
         if not self.databases:
             problems.append(("databases", "expected at least one database file, but got an empty list"))
-        if not (math.isfinite(self.timeout_cycles) and self.timeout_cycles >= 1.0):
-            problems.append(("timeout_cycles", f"expected a number >= 1, but got {self.timeout_cycles!r}"))
+        if not (math.isfinite(self.timeout_cycles) and 1.0 <= self.timeout_cycles <= TIMEOUT_CYCLES_MAX):
+            problems.append(("timeout_cycles", f"expected a number in [1, {TIMEOUT_CYCLES_MAX:g}], but got "
+                                               f"{self.timeout_cycles!r}"))
         for name, period in self.cycle_s.items():
-            if not (math.isfinite(period) and 1e-4 <= period <= 60.0):
-                problems.append((f"cycle_s.{name}", f"expected a period in [0.0001, 60] s, but got {period!r}"))
-        for name in self.inputs:
+            if not (math.isfinite(period) and CYCLE_MIN_S <= period <= CYCLE_MAX_S):
+                problems.append((f"cycle_s.{name}", f"expected a period in [{CYCLE_MIN_S:g}, {CYCLE_MAX_S:g}] s, "
+                                                    f"but got {period!r}"))
+        for name, imap in self.inputs.items():
             if name not in INPUTS or name == "alternator_lin_age_s":
                 known = ", ".join(n for n in INPUTS if n != "alternator_lin_age_s")
                 problems.append((f"inputs.{name}", f"expected a plant input name ({known}), but got an unknown name"))
+                continue
+            phys = INPUTS[name]
+            fallback = imap.fallback
+            if isinstance(fallback, int | float) and not phys.minimum <= fallback <= phys.maximum:
+                problems.append((f"inputs.{name}.fallback", f"expected a number in [{phys.minimum:g}, "
+                                 f"{phys.maximum:g}] {phys.unit} (the input's physical range), 'hold' or null, "
+                                 f"but got {fallback!r}"))
         if problems:
             raise ParameterError(problems)

@@ -225,7 +225,7 @@ def test_every_problem_of_a_mapping_entry_in_one_list_with_did_you_mean() -> Non
         f"{key}.data_idd: expected one of profile, data_ids, data_id, max_delta_counter, timeout_s, "
         "but got an unknown key (did you mean data_id?)",
         f"{key}.profile: expected one of P02, P05, but got 'P5' (did you mean P05?)",
-        f"{key}.timeout_s: expected a time > 0 s or null, but got -1",
+        f"{key}.timeout_s: expected a time in (0, 3600] s or null, but got -1",
     ]
     _, problems = e2e_spec(key, "X", 8, {"profile": "P02", "data_ids": [1, 2, 3]})
     assert problems == [f"{key}.data_ids: expected a list of 16 integers 0..255 (one per counter value), "
