@@ -19,7 +19,10 @@ each, medians reported):
 * ``fifo_reload``: at 80, a SIGHUP-style reload every 4 s (the reload's
   thread at the loop's priority, its child process at normal priority, nice 5).
 
-Reported per case: frame compute p99 (and as a share of the 1.6 ms budget),
+Reported per case: frame compute p99 (and as a share of the 1.6 ms budget; over every frame and, as
+``steady_p99_us``, after the first 2 s of start-up), what the slowest 1 % of the frames are made of
+(``by_frames_sent``: per number of frames the frame sent, its share of all frames, of the slowest 1 % and
+its median compute time, read by the observer between frames),
 start lateness max, overruns, skipped frames, the ``SIM_Torques`` period
 (mean, p99, max) and the 1-minute load average.  SCHED_FIFO needs root or
 CAP_SYS_NICE (the systemd unit grants it); without it the daemon logs a
@@ -33,6 +36,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
+import math
 import multiprocessing
 import os
 import statistics
@@ -51,11 +55,14 @@ from auxhil.runtime.notify import Notifier
 from auxhil.scenario import load_scenario
 
 CASES = ("normal", "fifo", "fifo_gil_loop", "fifo_gil_normal", "fifo_reload")
-KEYS = ("compute_p99_us", "p99_share_of_budget", "lateness_max_us", "overruns", "skipped",
+KEYS = ("compute_p99_us", "p99_share_of_budget", "steady_p99_us", "steady_p99_share", "lateness_max_us", "overruns",
+        "skipped",
         "torques_period_mean_ms", "torques_period_p99_ms", "torques_period_max_ms", "load_1min")
 #: the GIL-taking thread: this long of pure Python every period, s
 GIL_BURST_S = 0.001
 GIL_PERIOD_S = 0.010
+#: frames before this (s) are start-up: left out of the steady-state p99 and of the composition
+STEADY_AFTER_S = 2.0
 
 
 def burn() -> None:
@@ -87,8 +94,19 @@ def child(case: str, seconds: float) -> dict[str, object]:
     observer = can.Bus(interface="virtual", channel=channel)
     stamps: list[float] = []
     next_reload = [4.0]
+    # what each frame was made of, read between frames (never inside the measured compute): its compute time
+    # and the frames it sent, after the first STEADY_AFTER_S (start-up: cold caches, the first schedule)
+    frames: list[tuple[float, int]] = []
+    port = daemon.buses.ports[0]
+    sent_before = [0]
+    steady_tick = round(STEADY_AFTER_S / daemon.frame_s)
 
-    def observe(_tick: int, now: float) -> None:
+    def observe(tick: int, now: float) -> None:
+        compute = daemon.loop.stats.last_compute_s  # the frame that just ran (observers run after every frame)
+        sent = port.sent - sent_before[0]
+        sent_before[0] = port.sent
+        if tick >= steady_tick:
+            frames.append((compute, sent))
         while True:
             m = observer.recv(0.0)
             if m is None:
@@ -112,7 +130,7 @@ def child(case: str, seconds: float) -> dict[str, object]:
         observer.shutdown()
     s = result.stats
     intervals = sorted((b - a) * 1e3 for a, b in itertools.pairwise(stamps))
-    return {
+    return {**_composition(frames, s.budget_us),
         "case": case,
         "sched": os.sched_getscheduler(0),
         "compute_p99_us": s.compute_p99_us,
@@ -126,6 +144,23 @@ def child(case: str, seconds: float) -> dict[str, object]:
         "reloads": result.reloads,
         "load_1min": os.getloadavg()[0],
     }
+
+
+def _composition(frames: list[tuple[float, int]], budget_us: float) -> dict[str, object]:
+    """The steady-state p99 and what the slowest 1 % of the frames sent, against all frames."""
+    if not frames:
+        return {}
+    computes = sorted(c for c, _ in frames)
+    p99 = computes[min(len(computes) - 1, math.ceil(0.99 * len(computes)) - 1)]
+    tail = [n for c, n in frames if c >= p99]
+    by_sent: dict[str, object] = {}
+    for n in sorted({n for _, n in frames}):
+        group = sorted(c for c, k in frames if k == n)
+        by_sent[str(n)] = {"share": round(len(group) / len(frames), 4),
+                           "tail_share": round(tail.count(n) / len(tail), 3),
+                           "median_us": round(group[len(group) // 2] * 1e6, 1)}
+    return {"steady_p99_us": round(p99 * 1e6, 1), "steady_p99_share": round(p99 * 1e6 / budget_us, 4),
+            "by_frames_sent": by_sent}
 
 
 def _fifo_80() -> None:

@@ -149,6 +149,11 @@ class FrameStats:
             if lateness_s > self.lateness_max_s:  # noqa: PLR1730
                 self.lateness_max_s = lateness_s
 
+    @property
+    def last_compute_s(self) -> float:
+        """Compute time of the latest frame booked, s (0 before the first)."""
+        return self._ring[(self._ring_i - 1) & (RING_SIZE - 1)]
+
     def take_interval_max(self) -> float:
         """Worst compute time since the previous call, s (then starts a new interval)."""
         value, self.interval_max_s = self.interval_max_s, 0.0
