@@ -7,7 +7,10 @@ read).  After ``--settle`` seconds a SIGHUP-style reload is requested of a
 file whose alternator bridge map is ``--map A B`` points (default 200 x 50,
 about 36 times the shipped 40 x 7: a valid file that is expensive to build);
 the window lasts until the new plant is swapped in.  A run without a reload
-measures a window of ``--window`` seconds after the same settling.  Per
+measures a window as long as the reload's window of the same round (or
+``--window`` seconds) after the same settling: the maximum of a longer
+window meets more of the machine's rare slow frames, so windows of equal
+length are compared, and the frames above 1 ms are also given per minute.  Per
 window: the compute time of every frame that ran (p50, p99, max), the frames
 skipped (the share of the wall-clock grid that did not run) and the
 overruns.  Runs are interleaved (reload, none, and with ``--old DIR`` the
@@ -34,7 +37,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-KEYS = ("window_s", "p50_us", "p99_us", "max_us", "skipped_pct", "overruns")
+KEYS = ("window_s", "p50_us", "p99_us", "max_us", "over_1ms_per_min", "skipped_pct", "overruns")
 
 
 def heavy_file(folder: Path, a: int, b: int) -> Path:
@@ -117,19 +120,22 @@ def one_run(
         "p50_us": round(statistics.median(us), 1),
         "p99_us": round(us[min(len(us) - 1, int(0.99 * len(us)))], 1),
         "max_us": round(us[-1], 1),
+        # a long window meets the machine's rare slow frames more often: compare the rate, not the max alone
+        "over_1ms": sum(1 for v in us if v > 1000.0),
+        "over_1ms_per_min": round(60.0 * sum(1 for v in us if v > 1000.0) / max(state["t1"] - state["t0"], 1e-9), 2),
         "skipped_pct": round(100.0 * (1.0 - len(computes) / grid), 2),
         "overruns": int(state["ov1"] - state["ov0"]),
     }
 
 
 def run_child(
-    tree: str | None, mode: str, priority: int, nice: int | None, args: argparse.Namespace, cache: str
+    tree: str | None, mode: str, priority: int, nice: int | None, args: argparse.Namespace, cache: str, window: float
 ) -> dict[str, Any]:
     env = dict(os.environ, AUXHIL_CACHE_DIR=cache)
     if tree is not None:
         env["PYTHONPATH"] = tree
     cmd = [sys.executable, __file__, "--child", mode, "--map", *map(str, args.map), "--settle", str(args.settle),
-           "--window", str(args.window), "--priority", str(priority)]
+           "--window", str(window), "--priority", str(priority)]
     if nice is not None:
         cmd += ["--nice", str(nice)]
     # run outside any checkout: ``python -c`` children (the reload's) put the working folder first on sys.path
@@ -147,7 +153,8 @@ def main() -> int:
     ap.add_argument("--map", nargs=2, type=int, default=(200, 50), metavar=("A", "B"))
     ap.add_argument("--runs", type=int, default=5, help="interleaved runs of each case")
     ap.add_argument("--settle", type=float, default=2.0, help="s of running before the window")
-    ap.add_argument("--window", type=float, default=10.0, help="s of the window without a reload")
+    ap.add_argument("--window", type=float, default=0.0,
+                    help="s of the window without a reload; 0 = as long as the reload's window of the same round")
     ap.add_argument("--old", help="another tree (PYTHONPATH) whose reload is measured beside this one")
     ap.add_argument("--priorities", default="0,80", help="runtime.realtime_priority values, comma-separated")
     ap.add_argument("--priority", type=int, default=0, help=argparse.SUPPRESS)
@@ -173,9 +180,13 @@ def main() -> int:
             cases.append((f"old_reload_p{priority}", str(Path(args.old).resolve()), "reload", priority, None))
     runs: dict[str, list[dict[str, Any]]] = {name: [] for name, *_ in cases}
     for i in range(args.runs):
+        reload_window: dict[int, float] = {}
         for name, tree, mode, priority, nice in cases:
+            window = args.window or reload_window.get(priority, 10.0)
             with tempfile.TemporaryDirectory(prefix="reload_bench_cache_") as cache:  # an empty map store
-                r = run_child(tree, mode, priority, nice, args, cache)
+                r = run_child(tree, mode, priority, nice, args, cache, window)
+            if mode == "reload" and tree is None:
+                reload_window.setdefault(priority, float(r["window_s"]))
             runs[name].append(r)
             if not args.json:
                 sys.stderr.write(f"run {i + 1} {name}: {json.dumps(r)}\n")

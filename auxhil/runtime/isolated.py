@@ -102,10 +102,16 @@ def _built(config: Config, devices: tuple[str, ...] | None, frame_s: float | Non
         return None  # a device holding something that does not pickle: the caller builds it
 
 
+#: first byte of the child's answer: the pieces of ``(config, plant)`` follow (:func:`pieces.join`), or one pickle
+#: of ``("config", config)`` or ``("error", line)``
+_PIECES_TAG = b"P"
+_PICKLE_TAG = b"K"
+
+
 def _check_child(request: bytes) -> bytes:
     """The child's work: limit the address space, load, check and build.
 
-    ``("plant", pieces of (config, plant))``, ``("config", config)`` or ``("error", line)``.
+    The built ``(config, plant)`` in pieces, or ``("config", config)`` or ``("error", line)`` (see _PIECES_TAG).
     """
     path, overrides, memory_bytes, cpu_s, devices, frame_s = pickle.loads(request)
     try:
@@ -113,14 +119,16 @@ def _check_child(request: bytes) -> bytes:
         resource.setrlimit(resource.RLIMIT_CPU, (cpu_s, cpu_s + 1))  # SIGXCPU at the soft limit ends it
         config = load_config(path, overrides)
         built = _built(config, devices, frame_s)
-        reply: tuple[str, Any] = ("config", config) if built is None else ("plant", built)
+        if built is not None:
+            return _PIECES_TAG + pieces.join(built)
+        reply: tuple[str, Any] = ("config", config)
     except AuxhilError as err:
         reply = ("error", str(err))
     except MemoryError:
         reply = ("error", f"expected a file that checks and builds within {memory_bytes >> 20} MiB, but it needs more")
     except Exception as err:  # a hostile file must not end in a traceback: one line, whatever it raised
         reply = ("error", f"expected a file that checks, but got {type(err).__name__}: {str(err)[:200]}")
-    return pickle.dumps(reply, protocol=pickle.HIGHEST_PROTOCOL)
+    return _PICKLE_TAG + pickle.dumps(reply, protocol=pickle.HIGHEST_PROTOCOL)
 
 
 def check_isolated(
@@ -167,23 +175,31 @@ def check_isolated(
     if done.returncode == -signal.SIGXCPU:
         raise ConfigError([f"expected the check to end within {cpu_s} s of CPU time, but it used more (stopped)"],
                           source)
+    out = done.stdout
+    if done.returncode == 0 and out[:1] == _PIECES_TAG:
+        return Checked(*_plant_from(out, source))
     try:
-        kind, value = pickle.loads(done.stdout)
+        if out[:1] != _PICKLE_TAG:
+            raise ValueError("no verdict")
+        kind, value = pickle.loads(memoryview(out)[1:])
     except Exception as err:  # the child died before its verdict (killed, out of memory): its output is no pickle
         raise ConfigError(
             [f"expected the check to end with a verdict, but its process died (exit code {done.returncode})"], source
         ) from err
     if kind == "error":
         raise ConfigError([value])
-    if kind == "config":
-        return Checked(value, None)
+    return Checked(value, None)
+
+
+def _plant_from(out: bytes, source: str) -> tuple[Config, Plant]:
+    """The ``(config, plant)`` the child sent in pieces, loaded a piece at a time; any failure is a ConfigError."""
     try:
-        config, plant = pieces.loads(value)
+        config, plant = pieces.loads(pieces.split(out, 1))
     except Exception as err:  # whatever stops the load (MemoryError here, a damaged piece) is a refusal
         raise ConfigError(
             [f"expected the built plant back from the checking process, but got {type(err).__name__}: {err}"], source
         ) from err
-    return Checked(config, plant)
+    return config, plant
 
 
 def load_config_isolated(

@@ -13,6 +13,11 @@ root last.  A graph with a cycle through such an object goes as one piece.
 microseconds); between two calls the loop's thread takes the lock within
 the interpreter's switch interval.  Shared objects stay shared (one piece
 each).  The result equals ``pickle.loads(pickle.dumps(obj))``.
+
+Across a pipe the pieces travel as one byte string, each behind its length
+(:func:`join`, :func:`split`): a list of pieces pickled as a whole would be
+one more C call of ~1 ms for a 1 MB plant, splitting is one short slice per
+piece.
 """
 
 from __future__ import annotations
@@ -26,6 +31,8 @@ from auxhil.errors import AuxhilError
 
 #: a tuple or list with this many items or more is a piece of its own
 PIECE_ITEMS = 16
+#: bytes of the length in front of each piece in :func:`join`
+_LENGTH_BYTES = 8
 
 
 class _Pickler(pickle.Pickler):
@@ -114,3 +121,26 @@ def loads(pieces: list[bytes]) -> Any:
     if not loaded:
         raise pickle.UnpicklingError("expected at least one piece, but got none")
     return loaded[-1]
+
+
+def join(pieces: list[bytes]) -> bytes:
+    """The pieces as one byte string, each behind its length (for :func:`split`)."""
+    return b"".join(len(p).to_bytes(_LENGTH_BYTES, "little") + p for p in pieces)
+
+
+def split(data: bytes | memoryview, start: int = 0) -> list[bytes]:
+    """The pieces :func:`join` made, from ``data[start:]``; a cut-off or damaged string is an UnpicklingError."""
+    view = memoryview(data)
+    out: list[bytes] = []
+    i = start
+    end = len(view)
+    while i < end:
+        if i + _LENGTH_BYTES > end:
+            raise pickle.UnpicklingError(f"expected a piece length at byte {i}, but the data ends at {end}")
+        n = int.from_bytes(view[i : i + _LENGTH_BYTES], "little")
+        i += _LENGTH_BYTES
+        if i + n > end:
+            raise pickle.UnpicklingError(f"expected a piece of {n} bytes at byte {i}, but the data ends at {end}")
+        out.append(bytes(view[i : i + n]))  # one short copy per piece, the loop may run between two
+        i += n
+    return out

@@ -7,6 +7,7 @@ import pickle
 from dataclasses import dataclass
 
 import numpy as np
+import pytest
 
 from auxhil.config import load_config
 from auxhil.plant.plant import build_plant
@@ -73,3 +74,14 @@ def test_a_plant_with_a_large_bridge_map_steps_exactly_like_the_original() -> No
     u = {"engine_speed_rpm": 2500.0, "ac_clutch": 1.0, "ac_duty": 0.6, "electrical_load_w": 1200.0}
     for _ in range(300):
         assert copy.step(u) == plant.step(u)  # bit for bit: the same floats in the same order
+
+
+def test_joined_pieces_split_back_into_the_same_pieces_and_a_cut_string_is_refused() -> None:
+    cut = pieces.dumps({"grid": [[float(i * j) for j in range(40)] for i in range(30)], "name": "x"})
+    joined = pieces.join(cut)
+    assert pieces.split(b"P" + joined, 1) == cut
+    assert pieces.split(b"") == []
+    for end in (3, len(joined) - 1):  # inside a length, inside the last piece
+        with pytest.raises(pickle.UnpicklingError, match="but the data ends at"):
+            pieces.split(joined[:end])
+
