@@ -24,10 +24,20 @@ what the file holds.  A frame the writer refuses for itself (not an
 
 ``.mf4`` is written as a crash-safe BLF spool beside the target
 (:mod:`auxhil.bus.mf4spool`) and converted with asammdf at :meth:`close`.
+
+A text log compressed with gzip (``.asc.gz``, ``.log.gz``, ``.csv.gz``,
+``.trc.gz``) is written in whole gzip *members*, one per commit
+(:class:`GzipMembers`; RFC 1952 lets a file hold many, ``zcat`` and
+python-can read them as one stream): a kill -9 leaves complete members only,
+readable to the last commit (~1 s), where one gzip stream cut off has no
+trailer and ``zcat`` ends in "unexpected end of file".  With ``max_bytes``
+python-can's rotating logger keeps its own single-stream files.
 """
 
 from __future__ import annotations
 
+import gzip
+import io
 import logging
 import os
 from pathlib import Path
@@ -43,6 +53,61 @@ LOG = logging.getLogger(__name__)
 
 def _is_mf4(path: Path) -> bool:
     return path.suffix.lower() == ".mf4"
+
+
+#: text formats written in gzip members (the inner suffix of ``NAME.asc.gz``): python-can's writer of each
+GZIP_TEXT_WRITERS: dict[str, Any] = {
+    ".asc": can.ASCWriter, ".log": can.CanutilsLogWriter, ".csv": can.CSVWriter, ".trc": can.TRCWriter,
+}
+#: gzip level of each member: 6, zlib's default trade of speed against size (a member per second of ~60 KB)
+GZIP_LEVEL = 6
+
+
+class GzipMembers(io.RawIOBase):
+    """A ``.gz`` file written one whole gzip member per :meth:`commit` (see the module notes).
+
+    What is written between two commits waits in memory (at most one commit interval of text).
+    """
+
+    def __init__(self, path: Path) -> None:
+        super().__init__()
+        self._raw = open(path, "wb")  # noqa: SIM115 - closed by close(), with the text writer on top
+        self._pending = bytearray()
+
+    def writable(self) -> bool:
+        return True
+
+    def write(self, data: Any) -> int:
+        self._pending += data
+        return len(data)
+
+    def fileno(self) -> int:
+        return self._raw.fileno()
+
+    def commit(self) -> None:
+        """What was written since the last commit as one complete member in the file."""
+        if self._pending:
+            self._raw.write(gzip.compress(bytes(self._pending), compresslevel=GZIP_LEVEL, mtime=0))
+            self._pending.clear()
+        self._raw.flush()
+
+    def close(self) -> None:
+        if self.closed:
+            return
+        try:
+            self.commit()
+        finally:
+            self._raw.close()
+            super().close()
+
+
+def _gzip_writer(path: Path) -> Any | None:
+    """python-can's writer of a gzip-compressed text log on :class:`GzipMembers`, None for other files."""
+    suffixes = [x.lower() for x in path.suffixes[-2:]]
+    if len(suffixes) != 2 or suffixes[1] != ".gz" or suffixes[0] not in GZIP_TEXT_WRITERS:
+        return None
+    text = io.TextIOWrapper(io.BufferedWriter(GzipMembers(path)), encoding="utf-8")
+    return GZIP_TEXT_WRITERS[suffixes[0]](file=text)
 
 
 class LogFile:
@@ -79,7 +144,7 @@ class LogFile:
             elif max_bytes:
                 self._writer = can.SizedRotatingLogger(base_filename=str(self.path), max_bytes=int(max_bytes))
             else:
-                self._writer = can.Logger(str(self.path))
+                self._writer = _gzip_writer(self.path) or can.Logger(str(self.path))
         except (ImportError, NotImplementedError) as err:  # python-can's MF4 support without asammdf
             raise MissingExtraError("asammdf", "mf4") from err
         except (OSError, ValueError) as err:
@@ -127,6 +192,9 @@ class LogFile:
                 self._commit_blf(writer)
             if file is not None and not file.closed:
                 file.flush()
+                members = getattr(getattr(file, "buffer", None), "raw", None)  # text -> buffered -> members
+                if isinstance(members, GzipMembers):
+                    members.commit()
                 self._good = os.fstat(file.fileno()).st_size
         except Exception as err:  # OSError (a full disk), or a writer in a state it cannot flush from
             self._fail(err)

@@ -7,9 +7,14 @@ SIGXFSZ ignored, so that the write that crosses the limit fails with EFBIG
 
 from __future__ import annotations
 
+import datetime
+import gzip
 import json
+import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import can
@@ -81,3 +86,50 @@ def test_an_mf4_recording_keeps_what_its_spool_holds_when_a_write_fails(tmp_path
     else:  # the conversion crossed the limit too: the spool (a BLF file) is kept for the next start
         spool = tmp_path / "full.mf4.spool.blf"
         assert len(list(can.LogReader(str(spool)))) == counters["written"]
+
+
+def test_a_gzip_log_is_whole_members_readable_at_every_commit(tmp_path: Path) -> None:
+    from auxhil.bus.logfile import LogFile  # noqa: PLC0415 - as the other tests of this module, beside its use
+
+    path = tmp_path / "run.asc.gz"
+    log = LogFile(path)
+    for i in range(90):
+        log.write(can.Message(timestamp=1000.0 + i, arbitration_id=0x100 + i, data=bytes([i]) * 8))
+        if i % 30 == 29:
+            log.commit()
+            # what a kill -9 would leave now: complete members, no cut-off stream
+            assert len(list(can.LogReader(str(path)))) == i + 1
+            assert subprocess.run(["gzip", "-t", str(path)], check=False).returncode == 0
+    log.close()
+    frames = list(can.LogReader(str(path)))
+    assert [f.arbitration_id for f in frames] == [0x100 + i for i in range(90)]
+    assert gzip.decompress(path.read_bytes()).decode().rstrip().endswith("End TriggerBlock")
+
+
+def test_kill_9_while_recording_asc_gz_leaves_a_file_zcat_reads_to_about_a_second_before(tmp_path: Path) -> None:
+    target = tmp_path / "run.asc.gz"
+    root = Path(__file__).resolve().parents[2]
+    env = dict(os.environ, PYTHONPATH=str(root) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    cmd = [sys.executable, "-m", "auxhil", "run", "--quiet", "--record", str(target)]  # the built-in ECU, virtual bus
+    proc = subprocess.Popen(cmd, cwd=root, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        end = time.monotonic() + 60
+        while time.monotonic() < end and (not target.exists() or target.stat().st_size < 200):
+            assert proc.poll() is None, proc.stderr.read() if proc.stderr else ""
+            time.sleep(0.05)  # until the first commit with frames
+        time.sleep(3.0)
+        killed_at = time.time()
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        proc.communicate()
+    zcat = subprocess.run(["gzip", "-dc", str(target)], capture_output=True, check=False)
+    assert zcat.returncode == 0, zcat.stderr  # no "unexpected end of file": every member is whole
+    frames = list(can.LogReader(str(target)))  # times relative to the trigger block's start
+    assert len(frames) > 500
+    begin = next(line for line in zcat.stdout.decode().splitlines() if line.startswith("Begin Triggerblock "))
+    started = datetime.datetime.strptime(begin.removeprefix("Begin Triggerblock "), "%a %b %d %H:%M:%S.%f %Y")
+    lost_s = killed_at - (started.timestamp() + frames[-1].timestamp)
+    assert lost_s < 2.5, f"{lost_s:.2f} s lost"  # a member per commit, every second (plus a loaded machine)
