@@ -189,7 +189,8 @@ class Daemon:
         self.recorder: Recorder | None = None
         self.duration_s = duration_s
         self._end_tick = None if duration_s is None else max(1, round(duration_s / self.frame_s))
-        self.reloader = Reloader(config_path, overrides or {}, self.frame_s, self.plant.output_names)
+        self.reloader = Reloader(config_path, overrides or {}, self.frame_s, self.plant.output_names,
+                                 timer=self.clock.now)
         self.watchdog = Watchdog(
             self.notifier, self.frame_s, rt.status_interval_s, rt.watchdog_max_overruns, rt.watchdog_strict
         )

@@ -26,6 +26,7 @@ the child (a refusal, a MemoryError, a crash, a time-out) is one
 from __future__ import annotations
 
 import copyreg
+import math
 import pickle
 import resource
 import signal
@@ -151,6 +152,24 @@ def check_isolated(
     ConfigError.  The child is a fresh interpreter running :func:`main` (not a multiprocessing child, which
     would run the daemon's ``__main__`` again); the request goes in on stdin, the verdict comes back on stdout.
     """
+    got = check_isolated_pending(path, overrides, devices, timeout_s=timeout_s, memory_bytes=memory_bytes,
+                                 cpu_s=cpu_s, nice=nice, frame_s=frame_s, started=started)
+    return Checked(*got.load()) if isinstance(got, PendingPlant) else got
+
+
+def check_isolated_pending(
+    path: Path | None,
+    overrides: Mapping[str, Any],
+    devices: tuple[str, ...] | None = None,
+    *,
+    timeout_s: float = CHECK_TIMEOUT_S,
+    memory_bytes: int = CHECK_MEMORY_BYTES,
+    cpu_s: int = CHECK_CPU_S,
+    nice: int = CHILD_NICE,
+    frame_s: float | None = None,
+    started: Callable[[subprocess.Popen[bytes]], None] | None = None,
+) -> Checked | PendingPlant:
+    """:func:`check_isolated`, but a plant the child built comes back still in pieces, to load later."""
     source = str(path if path is not None else DEFAULT_CONFIG)
     request = pickle.dumps((path, dict(overrides), memory_bytes, cpu_s, devices, frame_s))
     try:
@@ -171,35 +190,70 @@ def check_isolated(
             raise ConfigError(
                 [f"expected the check to end within {timeout_s:g} s, but it did not (stopped)"], source
             ) from err
-    done = subprocess.CompletedProcess(proc.args, proc.returncode, stdout)
-    if done.returncode == -signal.SIGXCPU:
+    if proc.returncode == -signal.SIGXCPU:
         raise ConfigError([f"expected the check to end within {cpu_s} s of CPU time, but it used more (stopped)"],
                           source)
-    out = done.stdout
-    if done.returncode == 0 and out[:1] == _PIECES_TAG:
-        return Checked(*_plant_from(out, source))
+    if proc.returncode == 0 and stdout[:1] == _PIECES_TAG:
+        return PendingPlant(stdout, source)
     try:
-        if out[:1] != _PICKLE_TAG:
+        if stdout[:1] != _PICKLE_TAG:
             raise ValueError("no verdict")
-        kind, value = pickle.loads(memoryview(out)[1:])
+        kind, value = pickle.loads(memoryview(stdout)[1:])
     except Exception as err:  # the child died before its verdict (killed, out of memory): its output is no pickle
         raise ConfigError(
-            [f"expected the check to end with a verdict, but its process died (exit code {done.returncode})"], source
+            [f"expected the check to end with a verdict, but its process died (exit code {proc.returncode})"], source
         ) from err
     if kind == "error":
         raise ConfigError([value])
     return Checked(value, None)
 
 
-def _plant_from(out: bytes, source: str) -> tuple[Config, Plant]:
-    """The ``(config, plant)`` the child sent in pieces, loaded a piece at a time; any failure is a ConfigError."""
-    try:
-        config, plant = pieces.loads(pieces.split(out, 1))
-    except Exception as err:  # whatever stops the load (MemoryError here, a damaged piece) is a refusal
-        raise ConfigError(
-            [f"expected the built plant back from the checking process, but got {type(err).__name__}: {err}"], source
-        ) from err
-    return config, plant
+class PendingPlant:
+    """The ``(config, plant)`` the child built, still in pieces: :meth:`run` loads some, :meth:`result` gives it.
+
+    Any failure of the load (a damaged piece, a MemoryError) is a ConfigError.
+    """
+
+    def __init__(self, answer: bytes, source: str) -> None:
+        self.source = source
+        try:
+            self._loader = pieces.Loader(pieces.split(answer, 1))
+        except Exception as err:  # a damaged answer: a refusal like any other
+            raise self._error(err) from err
+
+    def _error(self, err: BaseException) -> ConfigError:
+        return ConfigError(
+            [f"expected the built plant back from the checking process, but got {type(err).__name__}: {err}"],
+            self.source,
+        )
+
+    @property
+    def left(self) -> int:
+        """Pieces not loaded yet."""
+        return self._loader.left
+
+    def run(self, until: float, now: Callable[[], float]) -> bool:
+        """Load pieces (at least one) until ``now()`` reaches ``until``; True when all are loaded."""
+        try:
+            return self._loader.run(until, now)
+        except Exception as err:  # whatever stops the load (MemoryError here, a damaged piece) is a refusal
+            raise self._error(err) from err
+
+    def result(self) -> tuple[Config, Plant]:
+        try:
+            config, plant = self._loader.result()
+        except Exception as err:
+            raise self._error(err) from err
+        return config, plant
+
+    def load(self) -> tuple[Config, Plant]:
+        """Every piece now, and the result."""
+        self.run(math.inf, _zero)
+        return self.result()
+
+
+def _zero() -> float:
+    return 0.0
 
 
 def load_config_isolated(

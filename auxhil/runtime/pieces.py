@@ -23,8 +23,10 @@ piece.
 from __future__ import annotations
 
 import io
+import math
 import pickle
 import types
+from collections.abc import Callable
 from typing import Any
 
 from auxhil.errors import AuxhilError
@@ -115,12 +117,47 @@ class _Unpickler(pickle.Unpickler):
 
 def loads(pieces: list[bytes]) -> Any:
     """The object :func:`dumps` cut into ``pieces``, loaded one piece at a time."""
-    loaded: list[Any] = []
-    for data in pieces:  # the loop's thread may take the interpreter between two pieces
-        loaded.append(_Unpickler(data, loaded).load())
-    if not loaded:
-        raise pickle.UnpicklingError("expected at least one piece, but got none")
-    return loaded[-1]
+    loader = Loader(pieces)
+    loader.run(math.inf, lambda: 0.0)
+    return loader.result()
+
+
+class Loader:
+    """:func:`loads` a few pieces at a time: :meth:`run` loads until a time, :meth:`result` gives the object.
+
+    The daemon's loop loads a reloaded plant so, in the slack of its frames: no other thread then holds the
+    interpreter while a frame runs.
+    """
+
+    def __init__(self, pieces: list[bytes]) -> None:
+        self._pieces = pieces
+        self._loaded: list[Any] = []
+
+    @property
+    def done(self) -> bool:
+        return len(self._loaded) == len(self._pieces)
+
+    @property
+    def left(self) -> int:
+        """Pieces not loaded yet."""
+        return len(self._pieces) - len(self._loaded)
+
+    def run(self, until: float, now: Callable[[], float]) -> bool:
+        """Load pieces (at least one) until ``now()`` reaches ``until``; True when every piece is loaded."""
+        pieces, loaded = self._pieces, self._loaded
+        while len(loaded) < len(pieces):
+            loaded.append(_Unpickler(pieces[len(loaded)], loaded).load())
+            if now() >= until:
+                break
+        return len(loaded) == len(pieces)
+
+    def result(self) -> Any:
+        """The loaded object (every piece must be loaded)."""
+        if not self._pieces:
+            raise pickle.UnpicklingError("expected at least one piece, but got none")
+        if not self.done:
+            raise pickle.UnpicklingError(f"expected every piece loaded, but {self.left} are left")
+        return self._loaded[-1]
 
 
 def join(pieces: list[bytes]) -> bytes:

@@ -6,11 +6,16 @@ thread starts; it has the parameter file read, checked and its plant built
 in a child process under a memory and time limit
 (:mod:`auxhil.runtime.isolated`) while the frames go on: the expensive part
 of a build (the alternator's bridge map) never runs in the daemon's
-interpreter.  The thread only waits for the child and loads the built plant
-in pieces of ~0.1 ms (the interpreter's switch interval is lowered
-meanwhile, so the loop gets the GIL back between two pieces), then moves it
-out of the collector's young generations (:func:`~auxhil.runtime.realtime.adopt_new_objects`).
-A plant the child could not build as asked is built in the thread instead.
+interpreter.  The thread only waits for the child (the interpreter's switch
+interval is lowered meanwhile, so the loop gets the GIL back within 0.1 ms
+whenever the thread reads the child's answer).  The built plant comes back in
+pieces (:mod:`auxhil.runtime.pieces`), and the loop's own thread loads them at
+its frame boundaries, :data:`LOAD_SLICE_S` per boundary in the frame's slack
+(a 200 x 50 alternator map: ~700 pieces, ~10 ms, over ~50 frames), so that no
+other thread holds the interpreter while a frame runs; the loaded plant is
+then checked and moved out of the collector's young generations
+(:func:`~auxhil.runtime.realtime.adopt_new_objects`).  A plant the child could
+not build as asked is built in the thread instead.
 At a later boundary the result is taken over: a refused file is logged and
 the old parameters kept; an accepted one gives a new plant with the device
 states of the old one (:func:`transfer_state`), handed to the daemon as
@@ -35,6 +40,7 @@ import logging
 import subprocess
 import sys
 import threading
+import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -45,7 +51,14 @@ import numpy as np
 from auxhil.config import Config
 from auxhil.errors import AuxhilError, ConfigError
 from auxhil.plant.plant import Plant, build_plant
-from auxhil.runtime.isolated import CHECK_CPU_S, CHECK_MEMORY_BYTES, CHECK_TIMEOUT_S, CHILD_NICE, check_isolated
+from auxhil.runtime.isolated import (
+    CHECK_CPU_S,
+    CHECK_MEMORY_BYTES,
+    CHECK_TIMEOUT_S,
+    CHILD_NICE,
+    PendingPlant,
+    check_isolated_pending,
+)
 from auxhil.runtime.realtime import adopt_new_objects
 
 LOG = logging.getLogger(__name__)
@@ -55,6 +68,10 @@ RESTART_SECTIONS = ("runtime", "bus", "mapping")
 
 #: the interpreter's switch interval while a reload builds, s: the loop gets the GIL back within this
 RELOAD_SWITCH_INTERVAL_S = 1e-4
+#: the loop's time per frame boundary for loading the reloaded plant's pieces, s (at least one piece of
+#: ~0.01-0.1 ms): 1/8 of a 1.6 ms frame, well inside its slack after a compute of ~0.1-0.3 ms and before the
+#: 0.3 ms warm-up; a 200 x 50 alternator map's 700 pieces (~10 ms) load over ~50 frames
+LOAD_SLICE_S = 2e-4
 
 
 @dataclass(frozen=True)
@@ -115,22 +132,34 @@ def build_reload(
     devices: tuple[str, ...] | None = None,
     limits: ReloadLimits = ReloadLimits(),
     started: Callable[[subprocess.Popen[bytes]], None] | None = None,
-) -> tuple[Config, Plant]:
+    defer: bool = False,
+) -> tuple[Config, Plant] | PendingPlant:
     """Read, check and build the parameter file's plant of ``devices`` (in a child process, under ``limits``).
 
-    Refuses what a reload cannot apply.  Builds the plant here only when the child could not.
+    Refuses what a reload cannot apply.  Builds the plant here only when the child could not.  ``defer``: a
+    plant the child built comes back still in pieces (:class:`~auxhil.runtime.isolated.PendingPlant`), for
+    the loop to load in its slack and then to check with :func:`accept_reload`.
     """
-    checked = check_isolated(
+    checked = check_isolated_pending(
         path, overrides, devices, timeout_s=limits.timeout_s, memory_bytes=limits.memory_bytes, cpu_s=limits.cpu_s,
         nice=limits.nice, frame_s=frame_s, started=started,
     )
-    new_config = checked.config
+    if isinstance(checked, PendingPlant):
+        return checked if defer else accept_reload(*checked.load(), frame_s, outputs)
+    return accept_reload(checked.config, checked.plant, frame_s, outputs)
+
+
+def accept_reload(
+    new_config: Config, new_plant: Plant | None, frame_s: float, outputs: tuple[str, ...]
+) -> tuple[Config, Plant]:
+    """The checks of a reloaded file against the running daemon (and its plant built here if not yet)."""
     if new_config.runtime.frame_s != frame_s:
         raise ConfigError(
             [f"runtime.frame_s: expected {frame_s} (a change needs a restart), but got {new_config.runtime.frame_s}"],
             new_config.source,
         )
-    new_plant = checked.plant if checked.plant is not None else build_plant(new_config, "hil")
+    if new_plant is None:
+        new_plant = build_plant(new_config, "hil")
     if tuple(new_plant.output_names) != outputs:
         raise ConfigError(["<devices>: expected the same plant outputs, but the file changes them"])
     return new_config, new_plant
@@ -149,18 +178,21 @@ class Reloader:
         frame_s: float,
         outputs: tuple[str, ...] | list[str],
         limits: ReloadLimits | None = None,
+        timer: Callable[[], float] = time.monotonic,
     ) -> None:
         self.path = path
         self.overrides: dict[str, Any] = dict(overrides)
         self.frame_s = frame_s
         self.outputs = tuple(outputs)
         self.limits = limits if limits is not None else ReloadLimits()
+        #: the clock of the loop's slices of loading (the daemon's)
+        self.timer = timer
         #: reloads applied, and refused (the old parameters kept)
         self.applied = 0
         self.refused = 0
         self._requested = False
         self._thread: threading.Thread | None = None
-        self._result: tuple[Config, Plant] | BaseException | None = None
+        self._result: tuple[Config, Plant] | PendingPlant | BaseException | None = None
         self._lock = threading.Lock()
         self._switch = sys.getswitchinterval()
         self._queued = False
@@ -216,12 +248,13 @@ class Reloader:
         self._thread.start()
 
     def _build(self) -> None:
-        result: tuple[Config, Plant] | BaseException = RuntimeError("the reload ended without a result")
+        result: tuple[Config, Plant] | PendingPlant | BaseException = RuntimeError("the reload ended without a result")
         try:
             result = build_reload(
-                self.path, self.overrides, self.frame_s, self.outputs, self._devices, self.limits, self._started
+                self.path, self.overrides, self.frame_s, self.outputs, self._devices, self.limits, self._started, True
             )
-            adopt_new_objects()  # the next young collection between frames does not walk the new plant
+            if not isinstance(result, PendingPlant):  # built here: the loop does not walk it in a young collection
+                adopt_new_objects()
         # a refused file is an AuxhilError, but a hostile file may make any part of the build fail
         # (RecursionError, MemoryError, a bug): that is a refusal too, the daemon keeps its parameters
         # and must be able to reload again
@@ -234,9 +267,27 @@ class Reloader:
     def _started(self, child: subprocess.Popen[bytes]) -> None:
         self._child = child
 
+    def _load_slice(self, pending: PendingPlant) -> tuple[Config, Plant] | BaseException | None:
+        """At a frame boundary: load pieces for ``LOAD_SLICE_S``; the checked result once all are, else None."""
+        timer = self.timer
+        try:
+            if not pending.run(timer() + LOAD_SLICE_S, timer):
+                return None
+            accepted = accept_reload(*pending.result(), self.frame_s, self.outputs)
+        except Exception as err:  # a damaged piece, a MemoryError, a file the daemon cannot take: a refusal
+            return err
+        adopt_new_objects()  # the next young collection between frames does not walk the new plant
+        return accepted
+
     def _finish(self, config: Config, plant: Plant) -> Reloaded | None:
         with self._lock:
-            result, self._result = self._result, None
+            result = self._result
+        if isinstance(result, PendingPlant):  # loaded by the loop's thread, a slice per frame boundary
+            result = self._load_slice(result)
+            if result is None:
+                return None
+        with self._lock:
+            self._result = None
         if self._thread is not None:
             self._thread.join()
             self._thread = None

@@ -33,11 +33,19 @@ def _stepped(config: Config, frames: int = 200) -> Plant:
     return plant
 
 
+def _taken(reloader: Reloader, config: Config, plant: Plant) -> Reloaded | None:
+    """Poll a finished build until it is taken over (its pieces load a slice per frame boundary)."""
+    while True:
+        got = reloader.poll(config, plant)
+        if got is not None or not reloader.in_progress:
+            return got
+
+
 def _reload(reloader: Reloader, config: Config, plant: Plant) -> Reloaded | None:
     reloader.request()
     first = reloader.poll(config, plant)  # starts the build
     assert reloader.wait(timeout=30)
-    return first if first is not None else reloader.poll(config, plant)
+    return first if first is not None else _taken(reloader, config, plant)
 
 
 def test_a_valid_file_gives_a_new_plant_with_the_old_state(tmp_path: Path) -> None:
@@ -198,11 +206,11 @@ def test_a_request_during_a_reload_is_queued_once(
             assert reloader.poll(config, plant) is None
     gate.set()
     assert reloader.wait(timeout=30)
-    assert reloader.poll(config, plant) is not None  # the first taken over
+    assert _taken(reloader, config, plant) is not None  # the first taken over
     second = reloader.poll(config, plant)  # the queued one starts (and may be done already)
     if second is None:
         assert reloader.wait(timeout=30)
-        second = reloader.poll(config, plant)
+        second = _taken(reloader, config, plant)
     assert second is not None
     assert reloader.applied == 2 and len(builds) == 2
     assert not reloader.in_progress and reloader.poll(config, plant) is None
@@ -319,3 +327,39 @@ def test_a_pump_inertia_of_1e308_is_refused_at_reload_in_one_line(
     assert len(lines) == 1 and "\n" not in lines[0]
     assert "pump.inertia_kg_m2: expected a number in [0.0, 0.1], but got 1e+308" in lines[0]
     assert (reloader.applied, reloader.refused) == (0, 1)
+
+
+def test_the_built_plant_is_loaded_by_the_polling_thread_a_slice_per_frame_boundary(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import auxhil.runtime.pieces as pieces_module  # noqa: PLC0415 - the seam watched below
+    import auxhil.runtime.reloader as reloader_module  # noqa: PLC0415
+
+    path = write_config(tmp_path / "p.yaml")
+    config = load_config(path)
+    plant = _stepped(config, 5)
+    clock = FakeClock()
+    reloader = Reloader(path, {}, FRAME, plant.output_names, timer=clock.now)
+    loaders: list[str] = []
+    real_load = pieces_module._Unpickler.load
+
+    def load(self: object) -> object:
+        loaders.append(threading.current_thread().name)
+        clock.advance(reloader_module.LOAD_SLICE_S * 0.3)  # each piece takes 0.3 of a slice: 4 fill one
+        return real_load(self)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(pieces_module._Unpickler, "load", load)
+    write_config(path, {"pump.efficiency": 0.7})
+    reloader.request()
+    assert reloader.poll(config, plant) is None
+    assert reloader.wait(timeout=60)
+    polls = []
+    while True:
+        before = len(loaders)
+        got = reloader.poll(config, plant)
+        polls.append(len(loaders) - before)
+        if got is not None or not reloader.in_progress:
+            break
+    assert got is not None and got.config.raw["pump"]["efficiency"] == 0.7
+    assert set(loaders) == {threading.current_thread().name}  # never the reload's thread
+    assert max(polls) == 4 and len(polls) >= len(loaders) // 4  # a slice of 4 pieces per boundary
