@@ -17,7 +17,7 @@ each, medians reported):
   such a thread had before): the burners preempt it while it holds the GIL
   and the real-time loop waits for it, a priority inversion;
 * ``fifo_reload``: at 80, a SIGHUP-style reload every 4 s (the reload's
-  thread at the loop's priority, its child process at normal priority, nice 5).
+  thread at the loop's priority, its child process at normal priority).
 
 Reported per case: frame compute p99 (and as a share of the 1.6 ms budget; over every frame and, as
 ``steady_p99_us``, after the first 2 s of start-up), what the slowest 1 % of the frames are made of
