@@ -26,6 +26,7 @@ the child (a refusal, a MemoryError, a crash, a time-out) is one
 from __future__ import annotations
 
 import copyreg
+import math
 import pickle
 import resource
 import signal
@@ -102,10 +103,16 @@ def _built(config: Config, devices: tuple[str, ...] | None, frame_s: float | Non
         return None  # a device holding something that does not pickle: the caller builds it
 
 
+#: first byte of the child's answer: the pieces of ``(config, plant)`` follow (:func:`pieces.join`), or one pickle
+#: of ``("config", config)`` or ``("error", line)``
+_PIECES_TAG = b"P"
+_PICKLE_TAG = b"K"
+
+
 def _check_child(request: bytes) -> bytes:
     """The child's work: limit the address space, load, check and build.
 
-    ``("plant", pieces of (config, plant))``, ``("config", config)`` or ``("error", line)``.
+    The built ``(config, plant)`` in pieces, or ``("config", config)`` or ``("error", line)`` (see _PIECES_TAG).
     """
     path, overrides, memory_bytes, cpu_s, devices, frame_s = pickle.loads(request)
     try:
@@ -113,14 +120,16 @@ def _check_child(request: bytes) -> bytes:
         resource.setrlimit(resource.RLIMIT_CPU, (cpu_s, cpu_s + 1))  # SIGXCPU at the soft limit ends it
         config = load_config(path, overrides)
         built = _built(config, devices, frame_s)
-        reply: tuple[str, Any] = ("config", config) if built is None else ("plant", built)
+        if built is not None:
+            return _PIECES_TAG + pieces.join(built)
+        reply: tuple[str, Any] = ("config", config)
     except AuxhilError as err:
         reply = ("error", str(err))
     except MemoryError:
         reply = ("error", f"expected a file that checks and builds within {memory_bytes >> 20} MiB, but it needs more")
     except Exception as err:  # a hostile file must not end in a traceback: one line, whatever it raised
         reply = ("error", f"expected a file that checks, but got {type(err).__name__}: {str(err)[:200]}")
-    return pickle.dumps(reply, protocol=pickle.HIGHEST_PROTOCOL)
+    return _PICKLE_TAG + pickle.dumps(reply, protocol=pickle.HIGHEST_PROTOCOL)
 
 
 def check_isolated(
@@ -143,6 +152,24 @@ def check_isolated(
     ConfigError.  The child is a fresh interpreter running :func:`main` (not a multiprocessing child, which
     would run the daemon's ``__main__`` again); the request goes in on stdin, the verdict comes back on stdout.
     """
+    got = check_isolated_pending(path, overrides, devices, timeout_s=timeout_s, memory_bytes=memory_bytes,
+                                 cpu_s=cpu_s, nice=nice, frame_s=frame_s, started=started)
+    return Checked(*got.load()) if isinstance(got, PendingPlant) else got
+
+
+def check_isolated_pending(
+    path: Path | None,
+    overrides: Mapping[str, Any],
+    devices: tuple[str, ...] | None = None,
+    *,
+    timeout_s: float = CHECK_TIMEOUT_S,
+    memory_bytes: int = CHECK_MEMORY_BYTES,
+    cpu_s: int = CHECK_CPU_S,
+    nice: int = CHILD_NICE,
+    frame_s: float | None = None,
+    started: Callable[[subprocess.Popen[bytes]], None] | None = None,
+) -> Checked | PendingPlant:
+    """:func:`check_isolated`, but a plant the child built comes back still in pieces, to load later."""
     source = str(path if path is not None else DEFAULT_CONFIG)
     request = pickle.dumps((path, dict(overrides), memory_bytes, cpu_s, devices, frame_s))
     try:
@@ -163,27 +190,70 @@ def check_isolated(
             raise ConfigError(
                 [f"expected the check to end within {timeout_s:g} s, but it did not (stopped)"], source
             ) from err
-    done = subprocess.CompletedProcess(proc.args, proc.returncode, stdout)
-    if done.returncode == -signal.SIGXCPU:
+    if proc.returncode == -signal.SIGXCPU:
         raise ConfigError([f"expected the check to end within {cpu_s} s of CPU time, but it used more (stopped)"],
                           source)
+    if proc.returncode == 0 and stdout[:1] == _PIECES_TAG:
+        return PendingPlant(stdout, source)
     try:
-        kind, value = pickle.loads(done.stdout)
+        if stdout[:1] != _PICKLE_TAG:
+            raise ValueError("no verdict")
+        kind, value = pickle.loads(memoryview(stdout)[1:])
     except Exception as err:  # the child died before its verdict (killed, out of memory): its output is no pickle
         raise ConfigError(
-            [f"expected the check to end with a verdict, but its process died (exit code {done.returncode})"], source
+            [f"expected the check to end with a verdict, but its process died (exit code {proc.returncode})"], source
         ) from err
     if kind == "error":
         raise ConfigError([value])
-    if kind == "config":
-        return Checked(value, None)
-    try:
-        config, plant = pieces.loads(value)
-    except Exception as err:  # whatever stops the load (MemoryError here, a damaged piece) is a refusal
-        raise ConfigError(
-            [f"expected the built plant back from the checking process, but got {type(err).__name__}: {err}"], source
-        ) from err
-    return Checked(config, plant)
+    return Checked(value, None)
+
+
+class PendingPlant:
+    """The ``(config, plant)`` the child built, still in pieces: :meth:`run` loads some, :meth:`result` gives it.
+
+    Any failure of the load (a damaged piece, a MemoryError) is a ConfigError.
+    """
+
+    def __init__(self, answer: bytes, source: str) -> None:
+        self.source = source
+        try:
+            self._loader = pieces.Loader(pieces.split(answer, 1))
+        except Exception as err:  # a damaged answer: a refusal like any other
+            raise self._error(err) from err
+
+    def _error(self, err: BaseException) -> ConfigError:
+        return ConfigError(
+            [f"expected the built plant back from the checking process, but got {type(err).__name__}: {err}"],
+            self.source,
+        )
+
+    @property
+    def left(self) -> int:
+        """Pieces not loaded yet."""
+        return self._loader.left
+
+    def run(self, until: float, now: Callable[[], float]) -> bool:
+        """Load pieces (at least one) until ``now()`` reaches ``until``; True when all are loaded."""
+        try:
+            return self._loader.run(until, now)
+        except Exception as err:  # whatever stops the load (MemoryError here, a damaged piece) is a refusal
+            raise self._error(err) from err
+
+    def result(self) -> tuple[Config, Plant]:
+        try:
+            config, plant = self._loader.result()
+        except Exception as err:
+            raise self._error(err) from err
+        return config, plant
+
+    def load(self) -> tuple[Config, Plant]:
+        """Every piece now, and the result."""
+        self.run(math.inf, _zero)
+        return self.result()
+
+
+def _zero() -> float:
+    return 0.0
 
 
 def load_config_isolated(

@@ -13,19 +13,28 @@ root last.  A graph with a cycle through such an object goes as one piece.
 microseconds); between two calls the loop's thread takes the lock within
 the interpreter's switch interval.  Shared objects stay shared (one piece
 each).  The result equals ``pickle.loads(pickle.dumps(obj))``.
+
+Across a pipe the pieces travel as one byte string, each behind its length
+(:func:`join`, :func:`split`): a list of pieces pickled as a whole would be
+one more C call of ~1 ms for a 1 MB plant, splitting is one short slice per
+piece.
 """
 
 from __future__ import annotations
 
 import io
+import math
 import pickle
 import types
+from collections.abc import Callable
 from typing import Any
 
 from auxhil.errors import AuxhilError
 
 #: a tuple or list with this many items or more is a piece of its own
 PIECE_ITEMS = 16
+#: bytes of the length in front of each piece in :func:`join`
+_LENGTH_BYTES = 8
 
 
 class _Pickler(pickle.Pickler):
@@ -108,9 +117,67 @@ class _Unpickler(pickle.Unpickler):
 
 def loads(pieces: list[bytes]) -> Any:
     """The object :func:`dumps` cut into ``pieces``, loaded one piece at a time."""
-    loaded: list[Any] = []
-    for data in pieces:  # the loop's thread may take the interpreter between two pieces
-        loaded.append(_Unpickler(data, loaded).load())
-    if not loaded:
-        raise pickle.UnpicklingError("expected at least one piece, but got none")
-    return loaded[-1]
+    loader = Loader(pieces)
+    loader.run(math.inf, lambda: 0.0)
+    return loader.result()
+
+
+class Loader:
+    """:func:`loads` a few pieces at a time: :meth:`run` loads until a time, :meth:`result` gives the object.
+
+    The daemon's loop loads a reloaded plant so, in the slack of its frames: no other thread then holds the
+    interpreter while a frame runs.
+    """
+
+    def __init__(self, pieces: list[bytes]) -> None:
+        self._pieces = pieces
+        self._loaded: list[Any] = []
+
+    @property
+    def done(self) -> bool:
+        return len(self._loaded) == len(self._pieces)
+
+    @property
+    def left(self) -> int:
+        """Pieces not loaded yet."""
+        return len(self._pieces) - len(self._loaded)
+
+    def run(self, until: float, now: Callable[[], float]) -> bool:
+        """Load pieces (at least one) until ``now()`` reaches ``until``; True when every piece is loaded."""
+        pieces, loaded = self._pieces, self._loaded
+        while len(loaded) < len(pieces):
+            loaded.append(_Unpickler(pieces[len(loaded)], loaded).load())
+            if now() >= until:
+                break
+        return len(loaded) == len(pieces)
+
+    def result(self) -> Any:
+        """The loaded object (every piece must be loaded)."""
+        if not self._pieces:
+            raise pickle.UnpicklingError("expected at least one piece, but got none")
+        if not self.done:
+            raise pickle.UnpicklingError(f"expected every piece loaded, but {self.left} are left")
+        return self._loaded[-1]
+
+
+def join(pieces: list[bytes]) -> bytes:
+    """The pieces as one byte string, each behind its length (for :func:`split`)."""
+    return b"".join(len(p).to_bytes(_LENGTH_BYTES, "little") + p for p in pieces)
+
+
+def split(data: bytes | memoryview, start: int = 0) -> list[bytes]:
+    """The pieces :func:`join` made, from ``data[start:]``; a cut-off or damaged string is an UnpicklingError."""
+    view = memoryview(data)
+    out: list[bytes] = []
+    i = start
+    end = len(view)
+    while i < end:
+        if i + _LENGTH_BYTES > end:
+            raise pickle.UnpicklingError(f"expected a piece length at byte {i}, but the data ends at {end}")
+        n = int.from_bytes(view[i : i + _LENGTH_BYTES], "little")
+        i += _LENGTH_BYTES
+        if i + n > end:
+            raise pickle.UnpicklingError(f"expected a piece of {n} bytes at byte {i}, but the data ends at {end}")
+        out.append(bytes(view[i : i + n]))  # one short copy per piece, the loop may run between two
+        i += n
+    return out
