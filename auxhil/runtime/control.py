@@ -2,13 +2,16 @@
 
 :class:`ControlOptions` is what ``auxhil run --control [HOST:]PORT`` and its
 ``--control-*`` flags resolve to, once, at start.  :class:`ControlPart`
-builds the :class:`~auxhil.control.hub.Hub` (with the fault catalogue, the
-parameter writer and the event sink) and the
-:class:`~auxhil.control.server.ControlServer`.  The frame loop touches only
-the hub, through :meth:`Hub.begin_frame` and :meth:`Hub.end_frame`; a
-parameter write is built in the server's worker thread and swapped in by the
-daemon's housekeeping at a frame boundary (:class:`PlantSwap`), with the
-device states carried over as a SIGHUP reload does.
+builds the hub (a :class:`~auxhil.control.link.LinkedHub`, with the fault
+catalogue, the parameter writer and the event sink) and the server in a
+process of its own (:class:`~auxhil.control.link.ServerProcess`): the HTTP
+and WebSocket server never holds this interpreter's lock, the frame only
+writes its record to shared memory and drains the hub's queue.  The frame
+loop touches only the hub, through :meth:`Hub.begin_frame` and
+:meth:`Hub.end_frame`; a parameter write is built in a worker thread and
+swapped in by the daemon's housekeeping at a frame boundary
+(:class:`PlantSwap`), with the device states carried over as a SIGHUP reload
+does.
 """
 
 from __future__ import annotations
@@ -26,13 +29,12 @@ from auxhil.config import Config
 from auxhil.control import (
     AppliedAt,
     ConfigPlantWriter,
-    ControlServer,
     EventSink,
     FaultCatalogue,
-    Hub,
     InputFaultCatalogue,
     JsonLinesSink,
 )
+from auxhil.control.link import LinkedHub, ServerProcess
 from auxhil.errors import ConfigError
 from auxhil.plant.plant import Plant
 from auxhil.runtime.reloader import transfer_state
@@ -41,11 +43,11 @@ LOG = logging.getLogger(__name__)
 
 #: how long a parameter write waits for the loop to take the new plant, s
 SWAP_TIMEOUT_S = 5.0
-#: the interpreter's switch interval while the server runs, s.  A thread waiting for the GIL makes its
-#: holder drop it after this long: the frame thread, waking while the server's thread runs Python (a
-#: request, a stream message), waits at most this long instead of the default 5 ms (three frames lost).
-#: It stays above what the frame itself holds the GIL for (warm-up 0.3 ms + compute, p99 under 0.5 ms),
-#: so that the server's thread never cuts a frame short.
+#: the interpreter's switch interval while the server runs, s.  The server is in its own process, but
+#: the link's threads (a command, an answer) and a parameter write's build run in this one: the frame
+#: thread, waking while one of them runs Python, waits at most this long for the GIL instead of the
+#: default 5 ms (three frames lost).  It stays above what the frame itself holds the GIL for (warm-up
+#: 0.3 ms + compute, p99 under 0.5 ms), so that those threads never cut a frame short.
 CONTROL_SWITCH_INTERVAL_S = 1e-3
 
 
@@ -83,7 +85,7 @@ def parse_address(text: str) -> tuple[str, int]:
 
 
 def server_cpus(frame_cpus: Sequence[int]) -> tuple[int, ...]:
-    """The CPUs for the control server's threads: the process's CPUs but the frame thread's.
+    """The CPUs for the control server's process: the daemon's CPUs but the frame thread's.
 
     With ``runtime.cpu_affinity`` the frame thread has its core(s); the server
     then never runs there (where it would take the core the frame wakes on and
@@ -166,7 +168,7 @@ class ControlPart:
         self.swap = PlantSwap()
         self.sink: EventSink = JsonLinesSink(events_path_of(record) if record is not None else None)
         self.writer = ConfigPlantWriter(config, self.swap.offer)
-        self.hub = Hub(
+        self.hub = LinkedHub(
             config.runtime.frame_s,
             output_names,
             config.inputs.as_dict(),
@@ -175,7 +177,7 @@ class ControlPart:
             sink=self.sink,
         )
         self._switch: float | None = None  # the switch interval before the server started
-        self.server: ControlServer | None = None if not options.serve else ControlServer(
+        self.server: ServerProcess | None = None if not options.serve else ServerProcess(
             self.hub,
             host=options.host,
             port=options.port,

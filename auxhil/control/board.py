@@ -1,0 +1,122 @@
+"""The frame board: the latest frame in shared memory, written by the loop, read by the server's process.
+
+The loop writes one record per frame (:meth:`FrameBoard.publish`, a few
+microseconds, never waiting for a reader): the tick, the simulated time, the
+hub's counters, every input and every output, as float64 at fixed places
+(the names are fixed at start and known to both sides).  A reader
+(:meth:`FrameBoard.read`) takes a consistent copy with a sequence lock: the
+writer makes the sequence number odd, writes the record, makes it even
+again; a reader copies the record between two reads of the number and tries
+again when they differ or are odd.  The reader never blocks the writer; the
+writer is never torn by a reader.  Each write is a separate ``pack_into``
+(one memory copy), so the three stores reach the memory in program order on
+the machines the daemon runs on (x86, whose stores are not reordered).
+
+The memory is an anonymous file (``memfd``) handed to the server's process
+by descriptor: nothing named to clean up, freed when both sides closed it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import mmap
+import os
+import struct
+import time
+from collections.abc import Mapping, Sequence
+from operator import itemgetter
+from typing import NamedTuple
+
+#: the hub's counters carried with each frame, in this order
+COUNTERS = ("frames", "commands", "rejected_full", "cancelled", "events", "queued")
+_SEQ = struct.Struct("<q")
+#: a reader gives up after this many torn copies in a row (the writer rewrites it every frame: never in practice)
+_TRIES = 1000
+
+
+class BoardFrame(NamedTuple):
+    """One consistent copy of the board."""
+
+    tick: int
+    time_s: float
+    #: the hub's counters (:data:`COUNTERS`)
+    counters: dict[str, int]
+    inputs: dict[str, float]
+    outputs: dict[str, float]
+
+
+class FrameBoard:
+    """The record over a memory map of descriptor ``fd`` (``create`` sizes a new one)."""
+
+    def __init__(self, fd: int, input_names: Sequence[str], output_names: Sequence[str]) -> None:
+        self.fd = fd
+        self.input_names = tuple(input_names)
+        self.output_names = tuple(output_names)
+        n = 2 + len(COUNTERS) + len(self.input_names) + len(self.output_names)
+        self._record = struct.Struct(f"<{n}d")
+        self.size = _SEQ.size + self._record.size
+        self._map = mmap.mmap(fd, self.size)
+        self._seq = 0
+        self._inputs = itemgetter(*self.input_names) if len(self.input_names) > 1 else None
+        self._outputs = itemgetter(*self.output_names) if len(self.output_names) > 1 else None
+
+    @classmethod
+    def create(cls, input_names: Sequence[str], output_names: Sequence[str]) -> FrameBoard:
+        """A new board on a new anonymous memory file (sequence 0: nothing published)."""
+        fd = os.memfd_create("auxhil-frame", 0)  # not inherited; passed to the server's process by pass_fds
+        n = 2 + len(COUNTERS) + len(input_names) + len(output_names)
+        os.ftruncate(fd, _SEQ.size + 8 * n)
+        return cls(fd, input_names, output_names)
+
+    # -- the loop's side -------------------------------------------------------
+
+    def publish(self, tick: int, time_s: float, counters: Sequence[int], inputs: Mapping[str, float],
+                outputs: Mapping[str, float]) -> None:
+        """Write one frame (the loop, after the plant step); an input the frame did not name reads NaN."""
+        ins: Sequence[float]
+        outs: Sequence[float]
+        try:
+            ins = self._inputs(inputs) if self._inputs is not None else [inputs[n] for n in self.input_names]
+        except KeyError:
+            ins = [inputs.get(n, math.nan) for n in self.input_names]
+        try:
+            outs = self._outputs(outputs) if self._outputs is not None else [outputs[n] for n in self.output_names]
+        except KeyError:
+            outs = [outputs.get(n, math.nan) for n in self.output_names]
+        seq = self._seq
+        m = self._map
+        _SEQ.pack_into(m, 0, seq + 1)  # odd: a write in progress
+        self._record.pack_into(m, _SEQ.size, tick, time_s, *counters, *ins, *outs)
+        _SEQ.pack_into(m, 0, seq + 2)
+        self._seq = seq + 2
+
+    # -- the reader's side -------------------------------------------------------
+
+    def read(self) -> BoardFrame | None:
+        """The latest frame, consistent; None before the first one."""
+        m = self._map
+        for attempt in range(_TRIES):
+            before = _SEQ.unpack_from(m, 0)[0]
+            if before == 0:
+                return None
+            if not before & 1:
+                values = self._record.unpack_from(m, _SEQ.size)
+                if _SEQ.unpack_from(m, 0)[0] == before:
+                    return self._frame(values)
+            if attempt > 10:
+                time.sleep(0)  # the writer was preempted in the middle of a write: let it finish
+        raise RuntimeError("frame board: expected a consistent frame, but every copy was torn")
+
+    def _frame(self, values: tuple[float, ...]) -> BoardFrame:
+        k = 2 + len(COUNTERS)
+        n_in = len(self.input_names)
+        counters = {name: int(v) for name, v in zip(COUNTERS, values[2:k], strict=True)}
+        inputs = {n: v for n, v in zip(self.input_names, values[k:k + n_in], strict=True) if not math.isnan(v)}
+        outputs = dict(zip(self.output_names, values[k + n_in:], strict=True))
+        return BoardFrame(int(values[0]), values[1], counters, inputs, outputs)
+
+    def close(self) -> None:
+        self._map.close()
+        with contextlib.suppress(OSError):
+            os.close(self.fd)
