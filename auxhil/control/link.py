@@ -143,6 +143,8 @@ class ServerProcess:
         self._threads: list[threading.Thread] = []
         self._pending: dict[int, Future[Answer]] = {}
         self._stopping = False
+        #: messages the daemon took from the server's process (checked requests only)
+        self.received = 0
         # what was last sent of the loop's state
         self._view: Any = None
         self._events = 0
@@ -275,6 +277,7 @@ class ServerProcess:
                 message = recv(sock)
             except (OSError, EOFError, pickle.UnpicklingError):
                 break
+            self.received += 1
             try:
                 self._handle(message)
             except Exception:

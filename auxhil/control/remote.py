@@ -137,7 +137,7 @@ class RemoteHub(Hub):
 
     # -- the mirror -----------------------------------------------------------------
 
-    @property  # type: ignore[override]
+    @property
     def snapshot(self) -> Snapshot | None:
         frame = self.board.read()
         if frame is None:

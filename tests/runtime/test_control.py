@@ -6,6 +6,7 @@ import io
 import json
 import os
 import re
+import signal
 import sys
 import threading
 import time
@@ -269,22 +270,60 @@ def test_the_server_runs_off_the_frame_threads_cpus() -> None:
 
 
 @pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="needs two CPUs to split them")
-def test_with_a_pinned_frame_the_server_thread_takes_the_other_cpus() -> None:
+def test_with_a_pinned_frame_the_server_process_takes_the_other_cpus() -> None:
     cpus = sorted(os.sched_getaffinity(0))
     config = load_config(None, {"runtime.cpu_affinity": [cpus[0]]})
     part = ControlPart(ControlOptions(port=0), config, ("time_s",))
     before = sys.getswitchinterval()
     part.start()
     try:
-        assert part.server is not None and part.server._thread is not None
-        tid = part.server._thread.native_id
-        assert tid is not None
-        assert os.sched_getaffinity(tid) == set(cpus[1:])  # the server's thread alone: the caller keeps its CPUs
+        assert part.server is not None and part.server.process is not None
+        pid = part.server.process.pid
+        assert pid != os.getpid()  # the server is a process of its own
+        assert os.sched_getaffinity(pid) == set(cpus[1:])  # the server alone: the daemon keeps its CPUs
         assert os.sched_getaffinity(0) == set(cpus)
-        # a thread waiting for the GIL makes the server drop it within 1 ms, not the default 5 ms
+        # a link thread waiting for the GIL makes the frame drop it within 1 ms, not the default 5 ms
         assert sys.getswitchinterval() == pytest.approx(min(before, CONTROL_SWITCH_INTERVAL_S))
         assert httpx.get(part.server.url + "/api/v1/signals",
                          headers={"Authorization": f"Bearer {part.server.token}"}).status_code == 200
     finally:
         part.stop()
     assert sys.getswitchinterval() == before
+
+
+def _children(pid: int) -> set[int]:
+    kids: set[int] = set()
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        kids |= {int(k) for k in (task / "children").read_text().split()}
+    return kids
+
+
+def _gone(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except FileNotFoundError:
+        return True
+    return state in ("Z", "X")  # ended; a zombie until init reaps it
+
+
+@pytest.mark.parametrize("how", [signal.SIGTERM, signal.SIGKILL], ids=["stopped", "killed"])
+def test_the_server_process_ends_with_the_daemon(how: signal.Signals) -> None:
+    proc = auxhil("run", "--control", "127.0.0.1:0", "--duration", "60", "--quiet",
+                  "--set", f"bus.channel=ctl-orphan-{how.value}")
+    try:
+        assert proc.stderr is not None
+        line = proc.stderr.readline()
+        assert line.startswith("control: "), line
+        servers = _children(proc.pid)
+        assert len(servers) == 1  # the server's process, and nothing else
+        server = servers.pop()
+        proc.send_signal(how)
+        proc.communicate(timeout=30)
+        end = time.monotonic() + 10
+        while not _gone(server):
+            assert time.monotonic() < end, "the server's process outlived the daemon"
+            time.sleep(0.05)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()

@@ -1,0 +1,72 @@
+"""The frame board: one consistent frame per read, across two processes."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+import time
+
+from auxhil.control.board import COUNTERS, FrameBoard
+
+INPUTS = ("engine_speed_rpm", "electrical_load_w", "ac_duty")
+OUTPUTS = ("time_s", "alt_current_a", "battery_voltage_v", "pump_pressure_bar")
+
+#: a reader process: reads the board as fast as it can for SECONDS, and counts the frames whose values
+#: do not all belong to one tick (a torn copy)
+READER = r"""
+import json, sys, time
+from auxhil.control.board import FrameBoard
+fd, seconds = int(sys.argv[1]), float(sys.argv[2])
+board = FrameBoard(fd, sys.argv[3].split(","), sys.argv[4].split(","))
+reads = torn = 0
+ticks = set()
+end = time.monotonic() + seconds
+while time.monotonic() < end:
+    f = board.read()
+    if f is None:
+        continue
+    reads += 1
+    ticks.add(f.tick)
+    values = [f.time_s, *f.counters.values(), *f.inputs.values(), *f.outputs.values()]
+    torn += any(v != f.tick for v in values)
+print(json.dumps({"reads": reads, "torn": torn, "ticks": len(ticks)}))
+"""
+
+
+def test_nothing_is_read_before_the_first_frame_and_an_unnamed_input_is_left_out() -> None:
+    board = FrameBoard.create(INPUTS, OUTPUTS)
+    try:
+        assert board.read() is None
+        board.publish(7, 0.0112, range(len(COUNTERS)), {"engine_speed_rpm": 800.0, "ac_duty": 0.5},
+                      {"time_s": 0.0112, "alt_current_a": 12.5, "battery_voltage_v": 14.1, "pump_pressure_bar": 3.0})
+        f = board.read()
+        assert f is not None
+        assert (f.tick, f.time_s) == (7, 0.0112)
+        assert f.inputs == {"engine_speed_rpm": 800.0, "ac_duty": 0.5}  # electrical_load_w: not in this frame
+        assert f.outputs["alt_current_a"] == 12.5 and math.isfinite(f.outputs["battery_voltage_v"])
+        assert f.counters == dict(zip(COUNTERS, range(len(COUNTERS)), strict=True))
+    finally:
+        board.close()
+
+
+def test_a_reader_in_another_process_never_sees_a_torn_frame() -> None:
+    board = FrameBoard.create(INPUTS, OUTPUTS)
+    try:
+        reader = subprocess.Popen(
+            [sys.executable, "-c", READER, str(board.fd), "1.5", ",".join(INPUTS), ",".join(OUTPUTS)],
+            pass_fds=(board.fd,), stdout=subprocess.PIPE, text=True)
+        counters = [0] * len(COUNTERS)
+        tick = 0
+        end = time.monotonic() + 3.0
+        while reader.poll() is None and time.monotonic() < end:  # every value of frame N is N
+            tick += 1
+            counters[:] = [tick] * len(COUNTERS)
+            board.publish(tick, float(tick), counters, dict.fromkeys(INPUTS, float(tick)),
+                          dict.fromkeys(OUTPUTS, float(tick)))
+        result = json.loads(reader.communicate(timeout=30)[0])
+    finally:
+        board.close()
+    assert result["reads"] > 1000 and result["ticks"] > 100  # it read while the frames changed under it
+    assert result["torn"] == 0
