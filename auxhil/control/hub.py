@@ -228,7 +228,7 @@ class Hub:
         """
         if status is not None:
             self._status = status
-        self.snapshot = Snapshot(tick, time_s, dict(inputs), dict(outputs), self._status)
+        self._publish(tick, time_s, inputs, outputs)
         if self._sampling:
             for cap in self._sampling:
                 cap.sample(tick, time_s, inputs, outputs)
@@ -241,6 +241,10 @@ class Hub:
                     future.set_exception(answer)
                 else:
                     future.set_result(answer)
+
+    def _publish(self, tick: int, time_s: float, inputs: Mapping[str, float], outputs: Mapping[str, float]) -> None:
+        """Make the frame readable (here: swap the snapshot; copies, so the loop may reuse its own dicts)."""
+        self.snapshot = Snapshot(tick, time_s, dict(inputs), dict(outputs), self._status)
 
     def _drain(self, tick: int, time_s: float, inputs: Mapping[str, float]) -> None:
         queue = self._queue

@@ -5,7 +5,7 @@ The HTTP and WebSocket server runs in a process of its own
 interpreter lock while the frame wants it.  Between the two:
 
 * the **frame board** (:class:`~auxhil.control.board.FrameBoard`, shared
-  memory): the loop writes every frame into it in :meth:`LinkedHub.end_frame`;
+  memory): the loop writes every frame into it (:meth:`Hub.end_frame`, in place of the snapshot);
   ``GET /signals``, the stream and the captures' triggers read it in the
   server's process without the daemon taking part;
 * the **link** (a Unix socket pair, length-prefixed pickles): the server
@@ -88,22 +88,16 @@ def error_message(err: ControlError) -> tuple[int, dict[str, Any]]:
 
 
 class LinkedHub(Hub):
-    """A :class:`Hub` that also writes each frame to the server's process (when one is linked)."""
+    """A :class:`Hub` whose frame goes to the server's process (when one is linked) instead of a snapshot."""
 
     link: ServerProcess | None = None
 
-    def end_frame(
-        self,
-        tick: int,
-        time_s: float,
-        inputs: Mapping[str, float],
-        outputs: Mapping[str, float],
-        status: Mapping[str, Any] | None = None,
-    ) -> None:
-        super().end_frame(tick, time_s, inputs, outputs, status)
+    def _publish(self, tick: int, time_s: float, inputs: Mapping[str, float], outputs: Mapping[str, float]) -> None:
         link = self.link
-        if link is not None:
-            link.after_frame(tick, time_s, inputs, outputs, status)
+        if link is None:
+            super()._publish(tick, time_s, inputs, outputs)
+        else:
+            link.after_frame(tick, time_s, inputs, outputs, self._status)
 
 
 class ServerProcess:
@@ -149,6 +143,7 @@ class ServerProcess:
         self._view: Any = None
         self._events = 0
         self._open = False  # a capture not done at the last push: its progress is sent on
+        self._status: Mapping[str, Any] = {}
 
     @property
     def url_with_token(self) -> str:
@@ -193,9 +188,9 @@ class ServerProcess:
                          threading.Thread(target=self._send, name="auxhil-control-out", daemon=True)]
         for t in self._threads:
             t.start()
+        self._status = hub._status
         self._push_state()
-        if hub._status:
-            self._out.put(("status", hub._status))
+        self._out.put(("status", hub._status))
         hub.link = self
 
     def stop(self) -> None:
@@ -227,14 +222,16 @@ class ServerProcess:
     # -- the loop's part: put, never wait --------------------------------------------
 
     def after_frame(self, tick: int, time_s: float, inputs: Mapping[str, float], outputs: Mapping[str, float],
-                    status: Mapping[str, Any] | None) -> None:
+                    status: Mapping[str, Any]) -> None:
+        """The loop, after the plant step: the frame to the board; what changed to the sending thread."""
         hub = self.hub
         st = hub.stats
         board = self.board
         if board is not None:
             board.publish(tick, time_s, (st.frames, st.commands, st.rejected_full, st.cancelled, st.events,
                                          len(hub._queue)), inputs, outputs)
-        if status is not None:
+        if status is not self._status:
+            self._status = status
             self._out.put(("status", status))
         if hub.view is not self._view or st.events != self._events or (
                 (hub._sampling or self._open) and not tick % CAPTURE_EVERY):

@@ -22,6 +22,7 @@ fd, seconds = int(sys.argv[1]), float(sys.argv[2])
 board = FrameBoard(fd, sys.argv[3].split(","), sys.argv[4].split(","))
 reads = torn = 0
 ticks = set()
+print("ready", flush=True)
 end = time.monotonic() + seconds
 while time.monotonic() < end:
     f = board.read()
@@ -57,15 +58,17 @@ def test_a_reader_in_another_process_never_sees_a_torn_frame() -> None:
         reader = subprocess.Popen(
             [sys.executable, "-c", READER, str(board.fd), "1.5", ",".join(INPUTS), ",".join(OUTPUTS)],
             pass_fds=(board.fd,), stdout=subprocess.PIPE, text=True)
+        assert reader.stdout is not None
+        assert reader.stdout.readline() == "ready\n"
         counters = [0] * len(COUNTERS)
         tick = 0
-        end = time.monotonic() + 3.0
+        end = time.monotonic() + 60.0
         while reader.poll() is None and time.monotonic() < end:  # every value of frame N is N
             tick += 1
             counters[:] = [tick] * len(COUNTERS)
             board.publish(tick, float(tick), counters, dict.fromkeys(INPUTS, float(tick)),
                           dict.fromkeys(OUTPUTS, float(tick)))
-        result = json.loads(reader.communicate(timeout=30)[0])
+        result = json.loads(reader.communicate(timeout=30)[0])  # what followed 'ready'
     finally:
         board.close()
     assert result["reads"] > 1000 and result["ticks"] > 100  # it read while the frames changed under it
