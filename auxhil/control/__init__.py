@@ -4,7 +4,9 @@
   ``end_frame``); command queue, published snapshot, overrides, stimuli,
   faults, captures, events.
 * :class:`ControlServer`: the HTTP and WebSocket server over a hub
-  (Starlette under uvicorn, in a background thread).
+  (Starlette under uvicorn, in a background thread); the daemon runs it in a
+  process of its own (:class:`~auxhil.control.link.ServerProcess` over a
+  :class:`~auxhil.control.link.LinkedHub`).
 * :class:`Client`: the typed Python client.
 * The seams: :class:`FaultCatalogue` (faults), :class:`ParamWriter`
   (parameter writes), :class:`EventSink` (where events go).

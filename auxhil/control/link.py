@@ -104,7 +104,9 @@ class ServerProcess:
     """The control server in a process of its own, over ``hub``.
 
     The arguments are :class:`~auxhil.control.server.ControlServer`'s; ``cpus``
-    pins the whole process.  :meth:`start` waits until it listens (refused
+    pins the whole process, ``priority`` > 0 runs it at SCHED_FIFO of that
+    priority (below the frame's: the frame always preempts it, the machine's
+    other work does not).  :meth:`start` waits until it listens (refused
     with the server's own one-line error: address taken, unreadable token).
     """
 
@@ -119,12 +121,13 @@ class ServerProcess:
         allow_hosts: Sequence[str] = (),
         answer_timeout_s: float = 2.0,
         cpus: Sequence[int] = (),
+        priority: int = 0,
     ) -> None:
         self.hub = hub
         self.options: dict[str, Any] = {
             "host": host, "port": port, "token": token, "token_file": None if token_file is None else str(token_file),
             "allow_remote": allow_remote, "allow_hosts": tuple(allow_hosts), "answer_timeout_s": answer_timeout_s,
-            "cpus": tuple(cpus),
+            "cpus": tuple(cpus), "priority": priority,
         }
         self.host = host
         self.port = 0

@@ -1,5 +1,9 @@
 """The control server: Starlette under uvicorn, in a background thread with its own event loop.
 
+The daemon runs it in a process of its own over a mirror of its hub
+(:mod:`auxhil.control.link`, :mod:`auxhil.control.remote`); in-process users
+(``auxhil_bench``, a hub in a test) run it in a thread beside their loop.
+
 :class:`ControlServer` serves a :class:`~auxhil.control.hub.Hub` over HTTP
 and WebSocket.  It binds 127.0.0.1 by default (port 0 picks a free port,
 :attr:`ControlServer.port` is the one bound), a non-loopback address only

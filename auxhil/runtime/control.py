@@ -101,6 +101,17 @@ def server_cpus(frame_cpus: Sequence[int]) -> tuple[int, ...]:
     return tuple(sorted(available - set(frame_cpus)))
 
 
+def server_priority(loop_priority: int) -> int:
+    """The SCHED_FIFO priority of the control server's process: one below the loop's (0 = normal).
+
+    With a real-time loop, the server runs ahead of everything else on the
+    machine (a busy bench PC's other work, the clients), so a command reaches
+    the loop's next frame boundary and the stream keeps its rate; the frame
+    thread, one priority above it, always preempts it.
+    """
+    return max(0, loop_priority - 1)
+
+
 def events_path_of(record: Path) -> Path:
     """``NAME.events.jsonl`` beside a record ``NAME.blf`` (``NAME.asc.gz`` too)."""
     name = record.name
@@ -185,6 +196,7 @@ class ControlPart:
             allow_remote=options.allow_remote,
             allow_hosts=options.allow_hosts,
             cpus=server_cpus(config.runtime.cpu_affinity),
+            priority=server_priority(config.runtime.realtime_priority),
         )
 
     def start(self, announce: Callable[[str], object] | None = None) -> None:
