@@ -286,9 +286,10 @@ def serve(sock: socket.socket, board_fd: int) -> int:
             os.sched_setaffinity(0, hello["cpus"])
         except (OSError, AttributeError) as err:
             LOG.warning("control: could not pin the server to CPUs %s: %s", list(hello["cpus"]), err)
-    if hello["priority"] > 0:  # before the server's threads start: they inherit it
+    if hello["priority"] > 0:  # before the server's threads start (they inherit it); also the threads of imports
         try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(hello["priority"]))
+            for tid in os.listdir("/proc/self/task"):
+                os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(hello["priority"]))
         except (OSError, AttributeError) as err:
             LOG.warning("control: the server stays at normal priority (SCHED_FIFO %s refused: %s)",
                         hello["priority"], err)

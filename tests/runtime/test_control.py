@@ -25,6 +25,7 @@ from auxhil.runtime.control import (
     events_path_of,
     parse_address,
     server_cpus,
+    server_priority,
 )
 from auxhil.runtime.daemon import Daemon
 from auxhil.scenario import load_scenario
@@ -267,6 +268,30 @@ def test_the_server_runs_off_the_frame_threads_cpus() -> None:
     assert server_cpus(()) == ()  # no runtime.cpu_affinity: nothing pinned
     assert server_cpus((cpus[0],)) == tuple(cpus[1:])
     assert server_cpus(tuple(cpus)) == ()  # no CPU left for it: not pinned either
+
+
+def test_with_a_real_time_loop_the_server_runs_one_priority_below_it() -> None:
+    assert server_priority(0) == 0  # a normal loop: a normal server
+    assert server_priority(1) == 0  # no real-time priority below 1
+    assert server_priority(50) == 49
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="SCHED_FIFO needs root (CAP_SYS_NICE)")
+def test_the_server_process_takes_its_real_time_priority() -> None:
+    config = load_config(None, {"runtime.realtime_priority": 20})
+    part = ControlPart(ControlOptions(port=0), config, ("time_s",))
+    part.start()
+    try:
+        assert part.server is not None and part.server.process is not None
+        pid = part.server.process.pid
+        tids = [int(t) for t in os.listdir(f"/proc/{pid}/task")]
+        assert len(tids) >= 2  # the link's reader and uvicorn's thread at least: all of them inherit it
+        for tid in tids:
+            assert os.sched_getscheduler(tid) == os.SCHED_FIFO
+            assert os.sched_getparam(tid).sched_priority == 19
+        assert os.sched_getscheduler(0) == os.SCHED_OTHER  # the caller is the daemon's to set
+    finally:
+        part.stop()
 
 
 @pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="needs two CPUs to split them")
