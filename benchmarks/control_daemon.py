@@ -1,5 +1,8 @@
 """The daemon's frame with its control server busy, against the same run without the server.
 
+(The daemon's server runs in a process of its own; ``--old`` runs another tree's daemon, e.g. one whose
+server ran in the daemon's process, in the same arms.)
+
 Each run is ``auxhil run`` (virtual bus on a private channel, built-in ECU
 holding one operating point, ``steady_drive.yaml``: the frame's compute time
 depends on the operating point, so a drive cycle would make arms that cover
@@ -27,7 +30,7 @@ are quoted.
 * ``pin``: the daemon on CPU ``--daemon-cpu`` (``taskset``), the clients on
   the others: they compete for the machine, not for the daemon's core;
 * ``rt``: the frame thread at ``runtime.realtime_priority`` 50 (SCHED_FIFO; the
-  server's thread stays a normal one), as a bench PC runs it (needs root).
+  server's process at 49), as a bench PC runs it (needs root).
 
 ``--gap-s 60`` adds one run in the arm with the server whose stream is held
 that long: its largest gap, and the gaps over 50 ms, are reported.

@@ -36,6 +36,8 @@ from collections.abc import Mapping, Sequence
 from concurrent.futures import Future
 from typing import Any
 
+import numpy as np
+
 from auxhil.control.board import FrameBoard
 from auxhil.control.errors import ControlError
 from auxhil.control.hub import Answer, Hub
@@ -59,6 +61,23 @@ def send(sock: socket.socket, message: Any) -> None:
     """One message: a 4-byte length, then its pickle."""
     data = pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL)
     sock.sendall(len(data).to_bytes(4, "little") + data)
+
+
+def send_rows(sock: socket.socket, rid: int, rows: np.ndarray) -> None:
+    """A capture's rows: ``("rows", rid, shape)``, then their bytes straight from the array.
+
+    No copy under the GIL (a 40 MB capture would hold it for milliseconds): ``sendall`` releases it
+    while the kernel takes the bytes.
+    """
+    rows = np.ascontiguousarray(rows, dtype=np.float64)
+    send(sock, ("rows", rid, rows.shape))
+    sock.sendall(rows.data.cast("B"))
+
+
+def recv_rows(sock: socket.socket, shape: tuple[int, ...]) -> np.ndarray:
+    """The bytes that follow a ``rows`` message, as the array."""
+    n = int(np.prod(shape)) * 8
+    return np.frombuffer(_exactly(sock, n), dtype=np.float64).reshape(shape)
 
 
 def recv(sock: socket.socket) -> Any:
@@ -265,7 +284,10 @@ class ServerProcess:
             if message is None:
                 return
             try:
-                send(sock, message)
+                if message[0] == "rows":
+                    send_rows(sock, message[1], message[2])
+                else:
+                    send(sock, message)
             except OSError:
                 return  # the receiving thread notices and says so
 
@@ -318,7 +340,7 @@ class ServerProcess:
             except ControlError as err:
                 self._out.put(("error", rid, *error_message(err)))
                 return
-            self._out.put(("answer", rid, rows))
+            self._out.put(("rows", rid, rows))
 
     def _answered(self, rid: int, future: Future[Answer]) -> None:
         # the loop's thread, in end_frame (or this one if the future was done already)
@@ -339,6 +361,11 @@ class ServerProcess:
             answer = self.hub.write_params(body)
         except ControlError as err:
             self._out.put(("error", rid, *error_message(err)))
+            return
+        except Exception as err:  # a defect: the client gets a 500 now rather than a 503 after the timeout
+            LOG.exception("control: a parameter write failed")
+            self._out.put(("error", rid, 500, {"error": f"expected a parameter write, but got {err!r}",
+                                               "path": "params", "nearest": None, "range": None}))
             return
         writer = self.hub.params
         self._out.put(("answer", rid, (answer, None if writer is None else writer.values())))

@@ -37,7 +37,7 @@ from auxhil.control.capture import Capture, CaptureSpec
 from auxhil.control.errors import BusyError, ConflictError, ControlError
 from auxhil.control.faults import FaultCatalogue, FaultEffect, FaultSpec
 from auxhil.control.hub import ActiveView, Answer, Hub, Snapshot
-from auxhil.control.link import recv, send
+from auxhil.control.link import recv, recv_rows, send
 from auxhil.control.params import AppliedAt, ParamWriter, check_changes
 from auxhil.control.server import ControlServer
 from auxhil.control.stimuli import Stimulus
@@ -313,6 +313,8 @@ def serve(sock: socket.socket, board_fd: int) -> int:
                 continue
             try:
                 message = recv(sock)
+                if message[0] == "rows":  # a capture's rows follow as raw bytes
+                    message = ("answer", message[1], recv_rows(sock, message[2]))
             except (OSError, EOFError):
                 break
             hub.update(message)
