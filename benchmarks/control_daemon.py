@@ -32,6 +32,10 @@ are quoted.
 * ``rt``: the frame thread at ``runtime.realtime_priority`` 50 (SCHED_FIFO; the
   server's process at 49), as a bench PC runs it (needs root).
 
+``--client-rt PRIO`` runs the clients at SCHED_FIFO PRIO (below the daemon's 50): on a loaded machine
+the write-to-effect figure is otherwise mostly the clients' own wait for a CPU between their read and
+their write.
+
 ``--gap-s 60`` adds one run in the arm with the server whose stream is held
 that long: its largest gap, and the gaps over 50 ms, are reported.
 
@@ -133,12 +137,17 @@ def _cpus() -> list[int]:
     return sorted(os.sched_getaffinity(0))
 
 
+#: the clients' SCHED_FIFO priority (``--client-rt``; 0 = normal)
+CLIENT_RT = [0]
+
+
 def prefixes(method: str, daemon_cpu: int) -> tuple[list[str], list[str]]:
     """The command prefixes of the daemon and of the clients for ``method``."""
+    rt = ["chrt", "-f", str(CLIENT_RT[0])] if CLIENT_RT[0] > 0 else []
     if method != "pin":
-        return [], []
+        return [], rt
     others = [c for c in _cpus() if c != daemon_cpu] or [daemon_cpu]
-    return ["taskset", "-c", str(daemon_cpu)], ["taskset", "-c", ",".join(map(str, others))]
+    return ["taskset", "-c", str(daemon_cpu)], [*rt, "taskset", "-c", ",".join(map(str, others))]
 
 
 #: further ``--set KEY=VALUE`` for the daemon in every arm (``--daemon-set``)
@@ -227,11 +236,16 @@ def main() -> None:
     ap.add_argument("--old", type=Path, metavar="DIR", help="an older tree (git archive): its daemon as a third arm")
     ap.add_argument("--daemon-set", action="append", default=[], metavar="KEY=VALUE",
                     help="a parameter override for the daemon in every arm, e.g. runtime.cpu_affinity=[1]")
+    ap.add_argument("--client-rt", type=int, default=0, metavar="PRIO",
+                    help="run the clients at SCHED_FIFO PRIO (root): on a loaded machine, the write-to-effect "
+                         "figure without the clients' own wait for a CPU (default 0: normal priority)")
     ap.add_argument("--json", action="store_true", help="print one JSON summary instead of lines")
     a = ap.parse_args()
     DAEMON_SETS.extend(a.daemon_set)
+    CLIENT_RT[0] = a.client_rt
     load0 = os.getloadavg()
-    summary: dict[str, Any] = {"runs": a.runs, "seconds": a.seconds, "daemon_set": a.daemon_set, "methods": {}}
+    summary: dict[str, Any] = {"runs": a.runs, "seconds": a.seconds, "daemon_set": a.daemon_set,
+                               "client_rt": a.client_rt, "methods": {}}
     for method in a.method or ["plain"]:
         arms: dict[str, list[dict[str, Any]]] = {"without": [], "with": [], "bad": []}
         if a.old is not None:
