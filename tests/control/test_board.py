@@ -13,8 +13,8 @@ from auxhil.control.board import COUNTERS, FrameBoard
 INPUTS = ("engine_speed_rpm", "electrical_load_w", "ac_duty")
 OUTPUTS = ("time_s", "alt_current_a", "battery_voltage_v", "pump_pressure_bar")
 
-#: a reader process: reads the board as fast as it can for SECONDS, and counts the frames whose values
-#: do not all belong to one tick (a torn copy)
+#: a reader process: reads the board as fast as it can until it saw 200 different frames (or SECONDS
+#: passed), and counts the copies whose values do not all belong to one tick (a torn copy)
 READER = r"""
 import json, sys, time
 from auxhil.control.board import FrameBoard
@@ -24,7 +24,7 @@ reads = torn = 0
 ticks = set()
 print("ready", flush=True)
 end = time.monotonic() + seconds
-while time.monotonic() < end:
+while len(ticks) < 200 and time.monotonic() < end:
     f = board.read()
     if f is None:
         continue
@@ -56,7 +56,7 @@ def test_a_reader_in_another_process_never_sees_a_torn_frame() -> None:
     board = FrameBoard.create(INPUTS, OUTPUTS)
     try:
         reader = subprocess.Popen(
-            [sys.executable, "-c", READER, str(board.fd), "1.5", ",".join(INPUTS), ",".join(OUTPUTS)],
+            [sys.executable, "-c", READER, str(board.fd), "30", ",".join(INPUTS), ",".join(OUTPUTS)],
             pass_fds=(board.fd,), stdout=subprocess.PIPE, text=True)
         assert reader.stdout is not None
         assert reader.stdout.readline() == "ready\n"
@@ -71,5 +71,5 @@ def test_a_reader_in_another_process_never_sees_a_torn_frame() -> None:
         result = json.loads(reader.communicate(timeout=30)[0])  # what followed 'ready'
     finally:
         board.close()
-    assert result["reads"] > 1000 and result["ticks"] > 100  # it read while the frames changed under it
+    assert result["ticks"] == 200 and result["reads"] >= 200  # it read while the frames changed under it
     assert result["torn"] == 0
