@@ -21,6 +21,7 @@ its parent is gone.
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import logging
 import os
@@ -29,7 +30,7 @@ import socket
 import sys
 import threading
 from collections.abc import Callable, Mapping
-from concurrent.futures import Future
+from concurrent.futures import Future, InvalidStateError
 from typing import Any
 
 from auxhil.control.board import FrameBoard
@@ -154,10 +155,11 @@ class RemoteHub(Hub):
         kind = message[0]
         if kind in {"answer", "error"}:
             future = self._waiting.pop(message[1], None)
-            if future is not None and not future.done():
-                if kind == "answer":
+            # the caller may give up (cancel) at any moment, also between a check and the set
+            with contextlib.suppress(InvalidStateError):
+                if future is not None and kind == "answer":
                     future.set_result(message[2])
-                else:
+                elif future is not None:
                     future.set_exception(RemoteError(message[2], message[3]))
         elif kind == "view":
             _, overrides, stimuli, faults, captures = message
@@ -317,7 +319,10 @@ def serve(sock: socket.socket, board_fd: int) -> int:
                     message = ("answer", message[1], recv_rows(sock, message[2]))
             except (OSError, EOFError):
                 break
-            hub.update(message)
+            try:
+                hub.update(message)
+            except Exception:  # a defect in one message must not end the server
+                LOG.exception("control: a message from the daemon failed")
     finally:
         server.stop()
     return 0
