@@ -2,13 +2,16 @@
 
 :class:`ControlOptions` is what ``auxhil run --control [HOST:]PORT`` and its
 ``--control-*`` flags resolve to, once, at start.  :class:`ControlPart`
-builds the :class:`~auxhil.control.hub.Hub` (with the fault catalogue, the
-parameter writer and the event sink) and the
-:class:`~auxhil.control.server.ControlServer`.  The frame loop touches only
-the hub, through :meth:`Hub.begin_frame` and :meth:`Hub.end_frame`; a
-parameter write is built in the server's worker thread and swapped in by the
-daemon's housekeeping at a frame boundary (:class:`PlantSwap`), with the
-device states carried over as a SIGHUP reload does.
+builds the hub (a :class:`~auxhil.control.link.LinkedHub`, with the fault
+catalogue, the parameter writer and the event sink) and the server in a
+process of its own (:class:`~auxhil.control.link.ServerProcess`): the HTTP
+and WebSocket server never holds this interpreter's lock, the frame only
+writes its record to shared memory and drains the hub's queue.  The frame
+loop touches only the hub, through :meth:`Hub.begin_frame` and
+:meth:`Hub.end_frame`; a parameter write is built in a worker thread and
+swapped in by the daemon's housekeeping at a frame boundary
+(:class:`PlantSwap`), with the device states carried over as a SIGHUP reload
+does.
 """
 
 from __future__ import annotations
@@ -20,37 +23,31 @@ import threading
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-# the server's class is taken from the package when a run serves: its Starlette, uvicorn and asyncio are not
-# imported by a daemon without --control
-import auxhil.control as control_plane
 from auxhil.config import Config
 from auxhil.control import (
     AppliedAt,
     ConfigPlantWriter,
     EventSink,
     FaultCatalogue,
-    Hub,
     InputFaultCatalogue,
     JsonLinesSink,
 )
+from auxhil.control.link import LinkedHub, ServerProcess
 from auxhil.errors import ConfigError
 from auxhil.plant.plant import Plant
 from auxhil.runtime.reloader import transfer_state
-
-if TYPE_CHECKING:
-    from auxhil.control import ControlServer
 
 LOG = logging.getLogger(__name__)
 
 #: how long a parameter write waits for the loop to take the new plant, s
 SWAP_TIMEOUT_S = 5.0
-#: the interpreter's switch interval while the server runs, s.  A thread waiting for the GIL makes its
-#: holder drop it after this long: the frame thread, waking while the server's thread runs Python (a
-#: request, a stream message), waits at most this long instead of the default 5 ms (three frames lost).
-#: It stays above what the frame itself holds the GIL for (warm-up 0.3 ms + compute, p99 under 0.5 ms),
-#: so that the server's thread never cuts a frame short.
+#: the interpreter's switch interval while the server runs, s.  The server is in its own process, but
+#: the link's threads (a command, an answer) and a parameter write's build run in this one: the frame
+#: thread, waking while one of them runs Python, waits at most this long for the GIL instead of the
+#: default 5 ms (three frames lost).  It stays above what the frame itself holds the GIL for (warm-up
+#: 0.3 ms + compute, p99 under 0.5 ms), so that those threads never cut a frame short.
 CONTROL_SWITCH_INTERVAL_S = 1e-3
 
 
@@ -88,7 +85,7 @@ def parse_address(text: str) -> tuple[str, int]:
 
 
 def server_cpus(frame_cpus: Sequence[int]) -> tuple[int, ...]:
-    """The CPUs for the control server's threads: the process's CPUs but the frame thread's.
+    """The CPUs for the control server's process: the daemon's CPUs but the frame thread's.
 
     With ``runtime.cpu_affinity`` the frame thread has its core(s); the server
     then never runs there (where it would take the core the frame wakes on and
@@ -102,6 +99,17 @@ def server_cpus(frame_cpus: Sequence[int]) -> tuple[int, ...]:
     except (OSError, AttributeError):
         return ()
     return tuple(sorted(available - set(frame_cpus)))
+
+
+def server_priority(loop_priority: int) -> int:
+    """The SCHED_FIFO priority of the control server's process: one below the loop's (0 = normal).
+
+    With a real-time loop, the server runs ahead of everything else on the
+    machine (a busy bench PC's other work, the clients), so a command reaches
+    the loop's next frame boundary and the stream keeps its rate; the frame
+    thread, one priority above it, always preempts it.
+    """
+    return max(0, loop_priority - 1)
 
 
 def events_path_of(record: Path) -> Path:
@@ -171,7 +179,7 @@ class ControlPart:
         self.swap = PlantSwap()
         self.sink: EventSink = JsonLinesSink(events_path_of(record) if record is not None else None)
         self.writer = ConfigPlantWriter(config, self.swap.offer)
-        self.hub = Hub(
+        self.hub = LinkedHub(
             config.runtime.frame_s,
             output_names,
             config.inputs.as_dict(),
@@ -180,7 +188,7 @@ class ControlPart:
             sink=self.sink,
         )
         self._switch: float | None = None  # the switch interval before the server started
-        self.server: ControlServer | None = None if not options.serve else control_plane.ControlServer(
+        self.server: ServerProcess | None = None if not options.serve else ServerProcess(
             self.hub,
             host=options.host,
             port=options.port,
@@ -188,6 +196,7 @@ class ControlPart:
             allow_remote=options.allow_remote,
             allow_hosts=options.allow_hosts,
             cpus=server_cpus(config.runtime.cpu_affinity),
+            priority=server_priority(config.runtime.realtime_priority),
         )
 
     def start(self, announce: Callable[[str], object] | None = None) -> None:
