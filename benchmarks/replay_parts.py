@@ -19,7 +19,12 @@ Each figure is the median of ``--runs`` runs, the trees interleaved
 (``--old DIR`` runs this very script again in a subprocess with
 ``PYTHONPATH=DIR``).
 
-Usage: ``.venv/bin/python benchmarks/replay_parts.py [--old /tmp/speed_old] [--runs 5] [--seconds 60]``
+``--set KEY=VALUE`` (repeatable) overrides a parameter in this tree's runs,
+``--old-set`` in the old tree's: the like-for-like comparison with a tree that
+lacks a feature switches the feature off here.
+
+Usage: ``.venv/bin/python benchmarks/replay_parts.py [--old /tmp/speed_old] [--runs 5] [--seconds 60] [--set K=V]
+[--json]``
 """
 
 from __future__ import annotations
@@ -40,6 +45,7 @@ import can
 from replay_bench import _scenario as drive
 
 from auxhil.bus.codec import Codec
+from auxhil.config import parse_override
 from auxhil.ecu import EcuEmulator
 from auxhil.logread import LogSource
 from auxhil.plant.plant import build_plant
@@ -125,31 +131,42 @@ def main() -> None:
     parser.add_argument("--old", help="an older tree to compare with (PYTHONPATH)")
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--seconds", type=float, default=60.0)
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="parameter override for this tree's runs (repeatable)")
+    parser.add_argument("--old-set", action="append", default=[], metavar="KEY=VALUE",
+                        help="parameter override for the old tree's runs (repeatable)")
+    parser.add_argument("--json", action="store_true")
     parser.add_argument("--once", type=Path, help=argparse.SUPPRESS)  # one run on this recording, JSON out
     args = parser.parse_args()
     if args.once is not None:
-        config = scenario_from_data(drive(args.seconds)).config
+        overrides = dict(parse_override(o) for o in args.set)
+        config = scenario_from_data(drive(args.seconds), overrides=overrides).config
         print(json.dumps(measure(args.once, config)))
         return
-    trees = [("new", None)] + ([("old", args.old)] if args.old else [])
+    trees = [("new", None, args.set)] + ([("old", args.old, args.old_set)] if args.old else [])
     with tempfile.TemporaryDirectory() as tmp:
         recording, _ = make_recording(Path(tmp), args.seconds)
-        runs: dict[str, list[dict[str, float]]] = {name: [] for name, _ in trees}
+        runs: dict[str, list[dict[str, float]]] = {name: [] for name, _, _ in trees}
         for _ in range(args.runs):
-            for name, path in trees:
+            for name, path, sets in trees:
                 env = dict(os.environ)
                 if path:
                     env["PYTHONPATH"] = path
                 out = subprocess.run(
                     [sys.executable, str(Path(__file__).resolve()), "--once", str(recording),
-                     "--seconds", str(args.seconds)],
+                     "--seconds", str(args.seconds), *(f"--set={o}" for o in sets)],
                     env=env, cwd=tmp, check=True, capture_output=True, text=True,
                 ).stdout
                 runs[name].append(json.loads(out.strip().splitlines()[-1]))
-    keys = list(runs["new"][0])
-    print(f"{'figure':>15} " + " ".join(f"{name:>9}" for name, _ in trees))
-    for k in keys:
-        print(f"{k:>15} " + " ".join(f"{statistics.median(r[k] for r in runs[name]):9.3f}" for name, _ in trees))
+    medians = {name: {k: statistics.median(r[k] for r in runs[name]) for k in runs[name][0]} for name in runs}
+    if args.json:
+        print(json.dumps({"load_average": os.getloadavg(), "medians": medians, "runs": runs}, indent=2))
+        return
+    print(f"load average at the end: {' '.join(f'{v:.1f}' for v in os.getloadavg())}")
+    print(f"{'figure':>15} " + " ".join(f"{name:>9}" for name in medians) + ("  new/old" if args.old else ""))
+    for k in medians["new"]:
+        ratio = f"  {medians['new'][k] / medians['old'][k]:7.3f}" if args.old and medians["old"][k] else ""
+        print(f"{k:>15} " + " ".join(f"{m[k]:9.3f}" for m in medians.values()) + ratio)
 
 
 if __name__ == "__main__":

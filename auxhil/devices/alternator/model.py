@@ -184,6 +184,13 @@ class AlternatorModel(DeviceModel):
         self._phase_l = mp.phase_inductance_h
         self._vd = mp.diode_forward_drop_v
         self._pole_pairs = mp.pole_pairs
+        # What is switched off (no thermal section, no losses) is resolved here, once: ``step`` then
+        # skips its arithmetic, whose result would be the same to the last bit (the windings at their
+        # reference resistances, the temperatures held, zero loss torques).
+        #: the thermal network is on: the windings' resistances follow their temperatures
+        self._thermal = mp.thermal is not None
+        #: the iron and stray load losses are on
+        self._lossy = mp.losses is not None
         # copper resistance R_ref (1 + alpha (T - T_ref)); without a thermal section alpha = 0
         self._alpha_cu = mp.thermal.copper_temp_coefficient_per_k if mp.thermal is not None else 0.0
         self._t_ref = mp.thermal.reference_temp_c if mp.thermal is not None else 20.0
@@ -249,9 +256,11 @@ class AlternatorModel(DeviceModel):
         if not w > 0.0:
             w = 0.0
         i_f, _i_a, _i_b, _i_c, _theta, v_dc, pwm_period, _pwm_duty, reg_x, battery, t_s, t_r, t_d = x
-        # the windings' resistances at their temperatures: R_ref (1 + alpha (T - T_ref))
-        r_s = self._stator_r * (1.0 + self._alpha_cu * (t_s - self._t_ref))
-        r_f = self._rotor_r * (1.0 + self._alpha_cu * (t_r - self._t_ref))
+        # the windings' resistances at their temperatures: R_ref (1 + alpha (T - T_ref)); without the
+        # thermal network alpha = 0, i.e. R_ref
+        thermal = self._thermal
+        r_s = self._stator_r * (1.0 + self._alpha_cu * (t_s - self._t_ref)) if thermal else self._stator_r
+        r_f = self._rotor_r * (1.0 + self._alpha_cu * (t_r - self._t_ref)) if thermal else self._rotor_r
         soc, v_rc, charge_c, elapsed_s = battery
         # e_batt = source_voltage(battery params, battery) with OCV(soc) memoised
         ocv = self._ocv
@@ -350,24 +359,26 @@ class AlternatorModel(DeviceModel):
             self._per_w = per_w
         _, friction_nm, fade, g_s, g_r, g_d = per_w
         # iron and stray load losses as braking torques: losses.IronLoss.torques(w, psi, current_sq)
+        # (without them both 0)
+        lossy = self._lossy
         inv_na, alpha, k_hyst, k_eddy, k_stray = self._iron_k
         b = psi * inv_na
-        t_fe = k_hyst * b**alpha * fade + k_eddy * b * b * w
-        t_st = k_stray * current_sq
-        torque = torque_em + friction_nm + t_fe + t_st
+        t_fe = k_hyst * b**alpha * fade + k_eddy * b * b * w if lossy else 0.0
+        t_st = k_stray * current_sq if lossy else 0.0
         p_fe = t_fe * w
         p_st = t_st * w
+        torque = torque_em + friction_nm + t_fe + t_st
         p_fcu = r_f * i_f * i_f
         p_diode = self._vd2 * i_bridge
-        # the three thermal nodes: thermal.ThermalNetwork.step, explicit Euler
-        t_a = u["underhood_temp_c"]
-        inv_cs, inv_cr, inv_cd = self._inv_c
-        q_sr = self._g_sr * (t_s - t_r)
-        t_s, t_r, t_d = (
-            t_s + h * (p_cu + p_fe + p_st - g_s * (t_s - t_a) - q_sr) * inv_cs,
-            t_r + h * (p_fcu - g_r * (t_r - t_a) + q_sr) * inv_cr,
-            t_d + h * (p_diode - g_d * (t_d - t_a)) * inv_cd,
-        )
+        if thermal:  # the three thermal nodes: thermal.ThermalNetwork.step, explicit Euler (else they hold)
+            t_a = u["underhood_temp_c"]
+            inv_cs, inv_cr, inv_cd = self._inv_c
+            q_sr = self._g_sr * (t_s - t_r)
+            t_s, t_r, t_d = (
+                t_s + h * (p_cu + p_fe + p_st - g_s * (t_s - t_a) - q_sr) * inv_cs,
+                t_r + h * (p_fcu - g_r * (t_r - t_a) + q_sr) * inv_cr,
+                t_d + h * (p_diode - g_d * (t_d - t_a)) * inv_cd,
+            )
         state = _new_tuple(
             AlternatorState, (i_f_next, i_a, i_b, i_c, theta, v_next, pwm_period, pwm_duty, reg, bat, t_s, t_r, t_d)
         )

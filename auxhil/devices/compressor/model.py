@@ -108,6 +108,10 @@ class Compressor(DeviceModel):
         )
         self._suction_k = self.losses.suction_k
         self._discharge_k = self.losses.discharge_k
+        # what is switched off is resolved here, once: without valve losses the valve pressures
+        # stay the line pressures, without blow-by no mass leaks (``step`` skips both, exactly)
+        self._valve_losses = self._suction_k != 0.0 or self._discharge_k != 0.0
+        self._blowby = self.losses.conductance > 0.0
         self._drop_cap = MAX_SUCTION_DROP * self.p_l
         self._ar = self.area_m2 * self.r
         self._vc = p.clearance_volume_m3
@@ -328,17 +332,17 @@ class Compressor(DeviceModel):
         dtheta = w_s * h
         hil = self._hil
         tan_a = math.tan(alpha)
-        # valve_pressures written out (a call less per frame)
-        q = tan_a * w_s
-        q *= q
-        drop = self._suction_k * q
-        p_le = self.p_l - (drop if drop < self._drop_cap else self._drop_cap)
-        p_re = self.p_r + self._discharge_k * q
         valves = self._valves
-        if p_le != valves[0] or p_re != valves[1]:  # both kernels at the new valve pressures (nearly every frame)
-            fast = self._fast
-            fast.set_valve_pressures(p_le, p_re)
-            valves = self._valves = (p_le, p_re, None, fast.v_l, fast.v_r)
+        if self._valve_losses:  # valve_pressures written out (a call less per frame)
+            q = tan_a * w_s
+            q *= q
+            drop = self._suction_k * q
+            p_le = self.p_l - (drop if drop < self._drop_cap else self._drop_cap)
+            p_re = self.p_r + self._discharge_k * q
+            if p_le != valves[0] or p_re != valves[1]:  # both kernels at the new valve pressures (nearly every frame)
+                fast = self._fast
+                fast.set_valve_pressures(p_le, p_re)
+                valves = self._valves = (p_le, p_re, None, fast.v_l, fast.v_r)
         if hil and 1e-12 < dtheta <= MAX_SWEEP_RAD:  # the real-time frame: one pass of the written-out kernel
             mass, t_load, discharged, indicated = self._fast(theta, dtheta, mass, alpha, w_s, wdot)
         else:
@@ -346,10 +350,12 @@ class Compressor(DeviceModel):
         k = self._ar * tan_a
         v_off = self._vc + k if self._fixed_tdc else self._v_off_centre  # stroke_volume(tan_a)
         theta_next = (theta + dtheta) % TWO_PI
-        if dtheta > 0.0:
-            mass, lost = leak(self.losses, mass, theta_next, v_off, k, h, valves[3], valves[4])
-        else:
-            mass, lost = leak_exact(self.losses, mass, theta_next, v_off, k, h), 0.0
+        lost = 0.0
+        if self._blowby:  # running: the explicit update at the end volume; at rest: the exact logistic
+            mass, lost = (
+                leak(self.losses, mass, theta_next, v_off, k, h, valves[3], valves[4]) if dtheta > 0.0
+                else (leak_exact(self.losses, mass, theta_next, v_off, k, h), 0.0)
+            )
         # clutch: locked while the capacity carries the load, else slipping
         j_s = p.shaft_inertia_kg_m2
         t_pulley = 0.0
@@ -362,12 +368,8 @@ class Compressor(DeviceModel):
                 locked = False
         if not locked:
             slip = w_p - w_s
-            if slip > 0.0:
-                t_cl = t_cap
-            elif slip < 0.0:
-                t_cl = -t_cap
-            else:
-                t_cl = max(-t_cap, min(t_cap, t_load))
+            # the clutch carries its capacity against the slip; without slip the load, up to the capacity
+            t_cl = t_cap if slip > 0.0 else (-t_cap if slip < 0.0 else max(-t_cap, min(t_cap, t_load)))
             w_next = w_s + h * (t_cl - t_load) / j_s
             if w_next <= 0.0 or (w_s == 0.0 and clutch == 0.0):
                 w_next = 0.0
