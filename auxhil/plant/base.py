@@ -140,11 +140,19 @@ class MultiRate:
 
 def is_finite_state(x: State) -> bool:
     """True when every number in ``x`` (float, tuple, array, dataclass) is finite."""
+    if isinstance(x, tuple):  # the models' NamedTuple states: their floats checked without a call each
+        for v in x:
+            if type(v) is float:
+                if not math.isfinite(v):
+                    return False
+            elif not is_finite_state(v):
+                return False
+        return True
     if isinstance(x, float):
         return math.isfinite(x)
     if isinstance(x, np.ndarray):
         return bool(np.isfinite(x).all())
-    if isinstance(x, (tuple, list)):
+    if isinstance(x, list):
         return all(is_finite_state(v) for v in x)
     if hasattr(x, "__dataclass_fields__"):
         return all(is_finite_state(getattr(x, k)) for k in x.__dataclass_fields__)

@@ -93,6 +93,8 @@ class Belt:
         )
         self._alpha_h = math.nan
         self._alpha_value = math.nan
+        #: the mode, resolved once (both methods run every step)
+        self._torque_mode = params.mode == "torque"
 
     def initial_state(self, engine_speed_rpm: float) -> BeltState:
         if self.params.mode == "torque":
@@ -105,10 +107,12 @@ class Belt:
         In speed mode the acceleration is the rate of change of the filtered
         speed over this step, so that on a steady ramp it equals the slope.
         """
-        if self.params.mode == "torque":
+        if self._torque_mode:
             return x.crank_speed_rad_s, x.crank_accel_rad_s2
         w_in = engine_speed_rpm * RPM_TO_RAD_S
-        return w_in, self._alpha(h) * (w_in - x.crank_speed_rad_s) / h
+        # self._alpha(h) written out (every step)
+        alpha = self._alpha_value if h == self._alpha_h else self._alpha(h)
+        return w_in, alpha * (w_in - x.crank_speed_rad_s) / h
 
     def _alpha(self, h: float) -> float:
         # exact discretisation of the first-order filter: stable for any h (cached: h rarely changes)
@@ -126,7 +130,7 @@ class Belt:
         device_torques: tuple[float, ...],
     ) -> BeltState:
         """The belt state after a step of ``h`` with the devices' own torques."""
-        if self.params.mode == "torque":
+        if self._torque_mode:
             load = sum(r * t for r, t in zip(self.ratios, device_torques))
             w0 = x.crank_speed_rad_s
             cut = fuel_cut(self.params.engine, w0, x.fuel_cut)
@@ -137,6 +141,7 @@ class Belt:
                 w, accel = 0.0, 0.0
             return BeltState(w, accel, cut)
         w_in = engine_speed_rpm * RPM_TO_RAD_S
-        w_f = x.crank_speed_rad_s + self._alpha(h) * (w_in - x.crank_speed_rad_s)
+        alpha = self._alpha_value if h == self._alpha_h else self._alpha(h)  # self._alpha(h) written out
+        w_f = x.crank_speed_rad_s + alpha * (w_in - x.crank_speed_rad_s)
         # tuple.__new__: BeltState(w_f, ...) without the Python call of its generated __new__ (every step)
         return _new_tuple(BeltState, (w_f, (w_f - x.crank_speed_rad_s) / h, False))

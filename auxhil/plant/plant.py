@@ -88,10 +88,11 @@ class Plant:
 
     def _build_loop(self) -> None:
         # per device, for the step loop: (device, divider, substeps, schedule, speed ratio, torque ratio,
-        # J * ratio, torque output) (the speed ratio differs from the torque ratio only while the belt slips)
+        # J * ratio, torque output, bound step) (the speed ratio differs from the torque ratio only while
+        # the belt slips; the bound step saves a method lookup per device and step)
         self._loop = [
             (d, sched.divider, sched.substeps, sched, (1.0 - self.slip[i]) * self.belt.ratios[i],
-             self.belt.ratios[i], self.belt.inertias[i] * self.belt.ratios[i], d.torque_output)
+             self.belt.ratios[i], self.belt.inertias[i] * self.belt.ratios[i], d.torque_output, d.step)
             for i, (d, sched) in enumerate(zip(self.devices, self.schedules))
         ]
 
@@ -111,7 +112,7 @@ class Plant:
             w_crank, _ = self.belt.crank(self.belt_state, self.h, self.defaults["engine_speed_rpm"])
             if self._last_u is not None:
                 w_crank, _ = self.belt.crank(self.belt_state, self.h, self._last_u["engine_speed_rpm"])
-            self.free_shafts = FreeShafts([ratio * w_crank for (_, _, _, _, ratio, _, _, _) in self._loop])
+            self.free_shafts = FreeShafts([ratio * w_crank for (_, _, _, _, ratio, _, _, _, _) in self._loop])
         elif not broken:
             self.free_shafts = None
 
@@ -185,17 +186,17 @@ class Plant:
         states = self.states
         held = self.held
         accel = a_crank * self._accel_gain
-        for i, (device, divider, substeps, sched, speed_ratio, ratio, j_ratio, torque_name) in enumerate(self._loop):
+        for i, (_, divider, substeps, sched, speed_ratio, ratio, j_ratio, torque_name, step) in enumerate(self._loop):
             if tick % divider == 0:
                 u[SHAFT_SPEED] = speed_ratio * w_crank
                 u[SHAFT_ACCEL] = speed_ratio * accel
                 x = states[i]
                 if substeps == 1:
-                    x, y = device.step(t, h * divider, x, u)
+                    x, y = step(t, h * divider, x, u)
                 else:
                     hs = sched.step_of(h)
                     for ts in sched.substep_times(tick, h):
-                        x, y = device.step(ts, hs, x, u)
+                        x, y = step(ts, hs, x, u)
                 check_state = (tick // divider + i) % STATE_CHECK_TICKS == 0
                 # _finite_outputs(y) written out (a call less per device)
                 if isfinite(sum(y.values())) and (not check_state or is_finite_state(x)):
@@ -236,7 +237,7 @@ class Plant:
         t = tick * h
         w_crank, a_crank = self.belt.crank(self.belt_state, h, u["engine_speed_rpm"])
         u = u.copy()
-        for i, (device, _, _, sched, ratio, _, _, _) in enumerate(self._loop):
+        for i, (device, _, _, sched, ratio, _, _, _, _) in enumerate(self._loop):
             if tick % sched.divider:
                 continue
             u[SHAFT_SPEED] = ratio * w_crank
@@ -255,7 +256,7 @@ class Plant:
         assert free is not None
         h = self.h
         out: dict[str, float] = {"time_s": t, "engine_speed_rpm": w_crank * RAD_S_TO_RPM}
-        for i, (device, _, _, sched, _, _, _, torque_name) in enumerate(self._loop):
+        for i, (device, _, _, sched, _, _, _, torque_name, _) in enumerate(self._loop):
             u[SHAFT_SPEED] = free.speeds[i]
             u[SHAFT_ACCEL] = free.accels[i]
             x = self.states[i]
