@@ -144,19 +144,20 @@ class Plant:
         u = self.defaults.copy()
         limits = self._limits
         for name, value in given.items():
-            lim = limits.get(name)
-            if lim is None:
-                raise KeyError(f"expected a plant input name, but got {name!r}")
+            try:
+                lo, hi = limits[name]
+            except KeyError:
+                raise KeyError(f"expected a plant input name, but got {name!r}") from None
             v = float(value)
-            if lim[0] <= v <= lim[1]:  # the fast path; NaN fails it, +inf passes only an unbounded input
+            if lo <= v <= hi:  # the fast path; NaN fails it, +inf passes only an unbounded input
                 u[name] = v
                 continue
             counters = self.counters
-            if math.isnan(v) or (math.isinf(v) and not (v > 0 and math.isinf(lim[1]))):
+            if math.isnan(v) or (math.isinf(v) and not (v > 0 and math.isinf(hi))):
                 counters.non_finite_inputs[name] = counters.non_finite_inputs.get(name, 0) + 1
                 continue
             counters.clamped[name] = counters.clamped.get(name, 0) + 1
-            u[name] = lim[0] if v < lim[0] else lim[1]
+            u[name] = lo if v < lo else hi
         return u
 
     # -- stepping ----------------------------------------------------------
