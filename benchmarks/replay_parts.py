@@ -2,7 +2,10 @@
 
 The recording holds the ECU's frames and the simulator's (a replay of the
 emulated ECU's log with ``out=``, which is what ``auxhil run --record`` writes:
-inputs as received plus every frame sent).  Measured, in CPU seconds of this
+inputs as received plus every frame sent).  Each tree replays its own recording
+of the same drive, made by its own ECU and simulator (a tree decodes only its
+own frame layouts: an older tree without E2E refuses this one's protected AC
+commands and would replay a drive with the compressor at rest).  Measured, in CPU seconds of this
 process (``time.process_time``: the figure that holds on a shared machine):
 
 * ``replay``: :func:`auxhil.replay.replay_log` of the recording, no outputs
@@ -53,9 +56,13 @@ from auxhil.replay import TICK_SLACK_FRAMES, replay_log
 from auxhil.scenario import scenario_from_data
 
 
-def make_recording(folder: Path, seconds: float) -> tuple[Path, object]:
-    """The emulated ECU's log, then a replay of it writing ECU + simulator frames: the daemon recording."""
-    sc = scenario_from_data(drive(seconds))
+def make_recording(folder: Path, seconds: float, sets: list[str] | None = None) -> tuple[Path, object]:
+    """The emulated ECU's log, then a replay of it writing ECU + simulator frames: the daemon recording.
+
+    ``sets``: the parameter overrides of the runs, the recording's too (``mapping.e2e={}``: a
+    recording without E2E protection).
+    """
+    sc = scenario_from_data(drive(seconds), overrides=dict(parse_override(o) for o in sets or ()))
     config = sc.config
     plant = build_plant(config)
     codec = Codec.from_config(config, plant.output_names)
@@ -136,24 +143,28 @@ def main() -> None:
     parser.add_argument("--old-set", action="append", default=[], metavar="KEY=VALUE",
                         help="parameter override for the old tree's runs (repeatable)")
     parser.add_argument("--json", action="store_true")
-    parser.add_argument("--once", type=Path, help=argparse.SUPPRESS)  # one run on this recording, JSON out
+    parser.add_argument("--once", type=Path, help=argparse.SUPPRESS)  # one run in this folder, JSON out
     args = parser.parse_args()
-    if args.once is not None:
+    if args.once is not None:  # the recording of this tree (made by the first run), then one measurement
+        recording = args.once / "daemon.blf"
+        if not recording.exists():
+            make_recording(args.once, args.seconds, args.set)
         overrides = dict(parse_override(o) for o in args.set)
         config = scenario_from_data(drive(args.seconds), overrides=overrides).config
-        print(json.dumps(measure(args.once, config)))
+        print(json.dumps(measure(recording, config)))
         return
     trees = [("new", None, args.set)] + ([("old", args.old, args.old_set)] if args.old else [])
     with tempfile.TemporaryDirectory() as tmp:
-        recording, _ = make_recording(Path(tmp), args.seconds)
         runs: dict[str, list[dict[str, float]]] = {name: [] for name, _, _ in trees}
         for _ in range(args.runs):
             for name, path, sets in trees:
                 env = dict(os.environ)
                 if path:
                     env["PYTHONPATH"] = path
+                folder = Path(tmp) / name
+                folder.mkdir(exist_ok=True)
                 out = subprocess.run(
-                    [sys.executable, str(Path(__file__).resolve()), "--once", str(recording),
+                    [sys.executable, str(Path(__file__).resolve()), "--once", str(folder),
                      "--seconds", str(args.seconds), *(f"--set={o}" for o in sets)],
                     env=env, cwd=tmp, check=True, capture_output=True, text=True,
                 ).stdout
