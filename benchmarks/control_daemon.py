@@ -14,7 +14,9 @@ figures are the daemon's own summary line.  In the arm with the server:
   records the gaps between two messages;
 * once a second the polling client ``PUT``s an override (the steady drive's own
   electrical load: the plant's work stays the same) and records
-  ``applied_tick`` minus the tick it read just before (write-to-effect, frames);
+  ``applied_tick`` minus the answer's ``request_tick`` (the last frame published when the server
+  received the request: write-to-effect, frames), and minus the tick it read just before (the same
+  with the client's own round trip);
 * in a run of its own (arm ``bad``), after ``--seconds`` of quiet, 1000 bad
   requests in a row (unknown names, out of range, no token); the frame
   statistics before and after them are compared.
@@ -68,7 +70,7 @@ OVERRIDE_W = 1200.0
 POLLER = r"""
 import httpx, json, sys, time
 base, token, seconds, value = sys.argv[1], sys.argv[2], float(sys.argv[3]), float(sys.argv[4])
-lat, n = [], 0
+lat, seen, n = [], [], 0
 with httpx.Client(base_url=base, headers={"Authorization": f"Bearer {token}"}, timeout=5) as c:
     end = time.monotonic() + seconds
     nxt = time.monotonic()
@@ -80,10 +82,12 @@ with httpx.Client(base_url=base, headers={"Authorization": f"Bearer {token}"}, t
         if now - last_write > 1.0 and s["tick"] is not None:
             last_write = now
             a = c.put("/api/v1/overrides/electrical_load_w", json={"value": value}).json()
-            lat.append(a["applied_tick"] - s["tick"])
+            if a.get("request_tick") is not None:  # the server's stamp (an older tree has none)
+                lat.append(a["applied_tick"] - a["request_tick"])
+            seen.append(a["applied_tick"] - s["tick"])
         nxt += 0.02
         time.sleep(max(0.0, nxt - time.monotonic()))
-print(json.dumps({"polls": n, "latency_frames": lat}))
+print(json.dumps({"polls": n, "latency_frames": lat, "read_to_effect_frames": seen}))
 """
 
 BAD = r"""
@@ -213,8 +217,11 @@ def _arm_summary(runs: list[dict[str, Any]]) -> dict[str, Any]:
         "median_median_us": statistics.median(r["median_us"] for r in runs),
     }
     if runs and "poller" in runs[0]:
-        lat = [x for r in runs for x in r["poller"]["latency_frames"]]
-        out["write_to_effect_frames"] = {"median": statistics.median(lat), "max": max(lat), "writes": len(lat)}
+        for key, name in (("latency_frames", "write_to_effect_frames"),
+                          ("read_to_effect_frames", "read_to_effect_frames")):
+            lat = [x for r in runs for x in r["poller"].get(key, [])]
+            if lat:
+                out[name] = {"median": statistics.median(lat), "max": max(lat), "writes": len(lat)}
         out["stream_max_gap_ms"] = max(r["stream"]["max_gap_ms"] for r in runs)
     if runs and "bad" in runs[0]:
         out["bad_requests"] = [{
@@ -290,9 +297,12 @@ def _print(method: str, res: dict[str, Any], a: argparse.Namespace) -> None:
               f"{res['ratio_p99_old']:.2f}")
     print(f"[{method}] frame compute median: without {o['median_median_us']:.0f} us, "
           f"with {w['median_median_us']:.0f} us; overruns without {o['overruns']}, with {w['overruns']}")
-    lat = w["write_to_effect_frames"]
-    print(f"[{method}] write-to-effect (applied_tick - tick read just before): median {lat['median']} frames, "
-          f"max {lat['max']} over {lat['writes']} writes")
+    for name, what in (("write_to_effect_frames", "applied_tick - request_tick"),
+                       ("read_to_effect_frames", "applied_tick - tick the client read just before")):
+        if name in w:
+            lat = w[name]
+            print(f"[{method}] write-to-effect ({what}): median {lat['median']} frames, "
+                  f"max {lat['max']} over {lat['writes']} writes")
     print(f"[{method}] stream: largest gap between messages {w['stream_max_gap_ms']:.1f} ms over {a.runs} x "
           f"{a.seconds - 1.5:.0f} s at 100 Hz")
     for arm in ("bad", "bad_old"):

@@ -102,18 +102,26 @@ class _Api:
         self.hub = hub
         self.timeout_s = answer_timeout_s
 
-    async def answer(self, future: Future[Answer]) -> Answer:
-        """The loop's answer to a queued command; 503 if the loop did not take it in time."""
+    def request_tick(self) -> int | None:
+        """The tick of the last frame published when a request arrived (None before the first frame)."""
+        snap = self.hub.snapshot
+        return None if snap is None else snap.tick
+
+    async def answer(self, future: Future[Answer], request_tick: int | None) -> Answer:
+        """The loop's answer to a queued command, with ``request_tick`` (the last frame published when the
+        request arrived: ``applied_tick - request_tick`` is the write-to-effect latency in frames); 503 if the
+        loop did not take it in time."""
         wrapped = asyncio.wrap_future(future)
         try:
-            return await asyncio.wait_for(asyncio.shield(wrapped), self.timeout_s)
+            answer = await asyncio.wait_for(asyncio.shield(wrapped), self.timeout_s)
         except asyncio.TimeoutError as err:
             if future.cancel():
                 raise BusyError(
                     f"expected the frame loop to take the command within {self.timeout_s} s, but it did not",
                     path="queue",
                 ) from err
-            return await wrapped
+            answer = await wrapped
+        return {**answer, "request_tick": request_tick}
 
     # -- reads --------------------------------------------------------------
 
@@ -177,43 +185,51 @@ class _Api:
     # -- writes ---------------------------------------------------------------
 
     async def put_override(self, request: Request) -> Any:
+        tick = self.request_tick()
         body = await _body(request)
         if not isinstance(body, dict) or set(body) != {"value"}:
             raise MalformedRequestError(f"body: expected {{\"value\": number}}, but got {_short(body)}", path="body")
-        return await self.answer(self.hub.override(request.path_params["name"], body["value"]))
+        return await self.answer(self.hub.override(request.path_params["name"], body["value"]), tick)
 
     async def delete_override(self, request: Request) -> Any:
-        return await self.answer(self.hub.release(request.path_params["name"]))
+        tick = self.request_tick()
+        return await self.answer(self.hub.release(request.path_params["name"]), tick)
 
     async def put_params(self, request: Request) -> Any:
         body = await _body(request)
         return await run_in_threadpool(self.hub.write_params, body)
 
     async def post_fault(self, request: Request) -> Any:
+        tick = self.request_tick()
         body = await _body(request)
         if not isinstance(body, dict):
             raise MalformedRequestError(f"body: expected a JSON object, but got {_short(body)}", path="body")
         for key in body:
             if key not in ("fault", "args", "duration_s"):
                 raise unknown("fault fields", key, ("fault", "args", "duration_s"), path=key)
-        return await self.answer(self.hub.inject(body.get("fault"), body.get("args"), body.get("duration_s")))
+        return await self.answer(self.hub.inject(body.get("fault"), body.get("args"), body.get("duration_s")), tick)
 
     async def delete_fault(self, request: Request) -> Any:
-        return await self.answer(self.hub.clear(request.path_params["fid"]))
+        tick = self.request_tick()
+        return await self.answer(self.hub.clear(request.path_params["fid"]), tick)
 
     async def post_stimulus(self, request: Request) -> Any:
+        tick = self.request_tick()
         stim = build_stimulus(await _body(request), self.hub.current_inputs())
-        return await self.answer(self.hub.start_stimulus(stim))
+        return await self.answer(self.hub.start_stimulus(stim), tick)
 
     async def delete_stimulus(self, request: Request) -> Any:
-        return await self.answer(self.hub.stop_stimulus(request.path_params["sid"]))
+        tick = self.request_tick()
+        return await self.answer(self.hub.stop_stimulus(request.path_params["sid"]), tick)
 
     async def post_capture(self, request: Request) -> Any:
+        tick = self.request_tick()
         spec = build_capture(await _body(request), self.hub.output_names, tuple(INPUTS), self.hub.frame_s)
-        return await self.answer(self.hub.start_capture(spec))
+        return await self.answer(self.hub.start_capture(spec), tick)
 
     async def delete_capture(self, request: Request) -> Any:
-        return await self.answer(self.hub.delete_capture(request.path_params["cid"]))
+        tick = self.request_tick()
+        return await self.answer(self.hub.delete_capture(request.path_params["cid"]), tick)
 
     # -- stream -----------------------------------------------------------------
 

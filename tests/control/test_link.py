@@ -100,6 +100,8 @@ def test_a_command_round_trip_answers_the_tick_that_applied_it(
         assert r.status_code == 200, r.text
         applied = r.json()["applied_tick"]
         assert loop.first_seen[value] == applied  # the frame that drained it is the one answered
+        # the request's tick is a frame published before the one that applied it
+        assert r.json()["request_tick"] is not None and r.json()["request_tick"] < applied
         s = http.get("/api/v1/signals").json()
         assert s["tick"] >= applied and s["inputs"]["electrical_load_w"] == value
     time.sleep(0.05)  # what is active and the events come back after the frame

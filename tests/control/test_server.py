@@ -39,6 +39,8 @@ def test_an_override_takes_effect_at_the_next_frame_and_says_which(bench: Any) -
     t.join(10.0)
     assert answers[0].status_code == 200, answers[0].text
     assert answers[0].json()["applied_tick"] == nxt
+    # the request came while frame nxt - 1 was the last one published: one frame from request to effect
+    assert answers[0].json()["request_tick"] == nxt - 1
     sig = bench.client.signals()
     assert sig.tick >= nxt
     assert sig.inputs["electrical_load_w"] == 2500.0
