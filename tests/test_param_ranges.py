@@ -241,3 +241,18 @@ def test_an_e2e_timeout_beyond_an_hour_is_refused_at_resolve_naming_its_key() ->
         Codec.from_config(config, ("ac_torque_nm",))
     assert "mapping.e2e.ECU_AcCommand.timeout_s: expected a time in (0, 3600] s or null, but got 3601.0" in str(
         info.value)
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "line"),
+    [
+        ("inputs.engine_speed_rpm", 1e9,
+         "inputs.engine_speed_rpm: expected a number in [0.0, 8000.0], but got 1000000000.0"),
+        ("inputs.ac_duty", 1.5, "inputs.ac_duty: expected a number in [0.0, 1.0], but got 1.5"),
+    ],
+)
+def test_an_input_default_beyond_the_inputs_physical_range_is_one_line_naming_its_key(
+        key: str, value: float, line: str) -> None:
+    with pytest.raises(ConfigError) as info:
+        load_config(None, {key: value})
+    assert list(info.value.problems) == [line]
