@@ -60,6 +60,9 @@ class FrameBoard:
         self._seq = 0
         self._inputs = itemgetter(*self.input_names) if len(self.input_names) > 1 else None
         self._outputs = itemgetter(*self.output_names) if len(self.output_names) > 1 else None
+        #: what an input the frame's mapping does not carry reads (the plant's default for it: the value the
+        #: plant stepped with); an input without one reads NaN
+        self.defaults: Mapping[str, float] = {}
 
     @classmethod
     def create(cls, input_names: Sequence[str], output_names: Sequence[str]) -> FrameBoard:
@@ -73,13 +76,14 @@ class FrameBoard:
 
     def publish(self, tick: int, time_s: float, counters: Sequence[int], inputs: Mapping[str, float],
                 outputs: Mapping[str, float]) -> None:
-        """Write one frame (the loop, after the plant step); an input the frame did not name reads NaN."""
+        """Write one frame (the loop, after the plant step); an input the frame did not name reads its default."""
         ins: Sequence[float]
         outs: Sequence[float]
         try:
             ins = self._inputs(inputs) if self._inputs is not None else [inputs[n] for n in self.input_names]
         except KeyError:
-            ins = [inputs.get(n, math.nan) for n in self.input_names]
+            defaults = self.defaults
+            ins = [inputs.get(n, defaults.get(n, math.nan)) for n in self.input_names]
         try:
             outs = self._outputs(outputs) if self._outputs is not None else [outputs[n] for n in self.output_names]
         except KeyError:
