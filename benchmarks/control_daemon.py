@@ -19,9 +19,12 @@ figures are the daemon's own summary line.  In the arm with the server:
   with the client's own round trip);
 * in a run of its own (arm ``bad``), after ``--seconds`` of quiet, 1000 bad
   requests in a row (unknown names, out of range, no token); the frame
-  statistics before and after them are compared.
+  statistics before and after them are compared;
+* with ``--idle-arm``, a run of its own (arm ``idle``) with the server on and no client: the frame's own
+  share of serving (the board written every frame, the command socket polled) apart from what the
+  server's and the clients' work on the other CPU does to the frame.
 
-Arms alternate run by run (without, with, bad, [with and bad on the ``--old``
+Arms alternate run by run (without, with, bad, [idle], [with and bad on the ``--old``
 tree]) so that drifting machine load hits them alike; medians of ``--runs``
 are quoted.
 
@@ -188,7 +191,9 @@ def one_run(seconds: float, arm: str, method: str, daemon_cpu: int, tree: Path |
         url = line.split()[1]
         base, token = url.split("/?token=")
         time.sleep(0.5)
-        if arm == "bad":
+        if arm == "idle":
+            time.sleep(client_s)
+        elif arm == "bad":
             bad = subprocess.Popen([*c_pre, sys.executable, "-c", BAD, base, token, str(seconds)],
                                    stdout=subprocess.PIPE, text=True)
             result["bad"] = json.loads(bad.communicate(timeout=seconds + 120)[0])
@@ -246,6 +251,8 @@ def main() -> None:
     ap.add_argument("--client-rt", type=int, default=0, metavar="PRIO",
                     help="run the clients at SCHED_FIFO PRIO (root): on a loaded machine, the write-to-effect "
                          "figure without the clients' own wait for a CPU (default 0: normal priority)")
+    ap.add_argument("--idle-arm", action="store_true",
+                    help="one more arm: the server on and no client (the frame's own share of serving)")
     ap.add_argument("--json", action="store_true", help="print one JSON summary instead of lines")
     a = ap.parse_args()
     DAEMON_SETS.extend(a.daemon_set)
@@ -257,10 +264,14 @@ def main() -> None:
         arms: dict[str, list[dict[str, Any]]] = {"without": [], "with": [], "bad": []}
         if a.old is not None:
             arms.update(with_old=[], bad_old=[])
+        if a.idle_arm:
+            arms["idle"] = []
         for i in range(a.runs):
             arms["without"].append(one_run(a.seconds, "without", method, a.daemon_cpu))
             arms["with"].append(one_run(a.seconds, "with", method, a.daemon_cpu))
             arms["bad"].append(one_run(a.seconds, "bad", method, a.daemon_cpu))
+            if a.idle_arm:
+                arms["idle"].append(one_run(a.seconds, "idle", method, a.daemon_cpu))
             if a.old is not None:
                 arms["with_old"].append(one_run(a.seconds, "with", method, a.daemon_cpu, tree=a.old))
                 arms["bad_old"].append(one_run(a.seconds, "bad", method, a.daemon_cpu, tree=a.old))
@@ -271,6 +282,8 @@ def main() -> None:
                       + f"; load {os.getloadavg()[0]:.1f}", flush=True)
         res = {arm: _arm_summary(runs) for arm, runs in arms.items()}
         res["ratio_p99"] = res["with"]["p99_median_us"] / res["without"]["p99_median_us"]
+        if a.idle_arm:
+            res["ratio_p99_idle"] = res["idle"]["p99_median_us"] / res["without"]["p99_median_us"]
         if a.old is not None:
             res["ratio_p99_old"] = res["with_old"]["p99_median_us"] / res["without"]["p99_median_us"]
         if a.gap_s > 0:
@@ -292,6 +305,9 @@ def _print(method: str, res: dict[str, Any], a: argparse.Namespace) -> None:
     print(f"[{method}] frame compute p99, medians of {a.runs} interleaved runs: without the server "
           f"{o['p99_median_us']:.0f} us, with it (50 Hz polling + 20 signals streamed at 100 Hz) "
           f"{w['p99_median_us']:.0f} us: ratio {res['ratio_p99']:.2f} (goal <= 1.1)")
+    if "idle" in res:
+        print(f"[{method}] the server on and no client: {res['idle']['p99_median_us']:.0f} us: ratio "
+              f"{res['ratio_p99_idle']:.2f} (the frame's own share of serving)")
     if "with_old" in res:
         print(f"[{method}] the old tree with the server: {res['with_old']['p99_median_us']:.0f} us: ratio "
               f"{res['ratio_p99_old']:.2f}")

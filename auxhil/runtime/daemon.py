@@ -235,6 +235,8 @@ class Daemon:
         )
         self.hub = self.control.hub if self.control is not None else None
         self._hub_status: dict[str, Any] | None = None
+        #: the frame for the control hub (tick, time, inputs, outputs), handed over in the frame's slack
+        self._hub_frame: tuple[int, float, Mapping[str, float], Mapping[str, float]] | None = None
         # hot-path bindings
         self._feed = self.codec.feed
         self._record: Callable[[Any], object] | None = None
@@ -333,9 +335,8 @@ class Daemon:
                 outputs = plant.step(u)
                 self.catchup_steps += 1
         self.outputs = outputs
-        if hub is not None:
-            hub.end_frame(tick, outputs["time_s"], u, outputs, self._hub_status)
-            self._hub_status = None
+        if hub is not None:  # published after the frame's bus frames are sent (housekeeping)
+            self._hub_frame = (tick, outputs["time_s"], u, outputs)
         due = codec.frames_due(tick, self.frame_s, outputs, self.status, self._wall())
         if due:
             single = self._single_port
@@ -349,6 +350,12 @@ class Daemon:
                     record(msg)
 
     def _housekeeping(self, tick: int, now: float) -> None:
+        hub_frame = self._hub_frame
+        if hub_frame is not None and self.hub is not None:
+            # the board, the captures and the answers: after the bus frames went out, at the frame boundary
+            self._hub_frame = None
+            self.hub.end_frame(*hub_frame, self._hub_status)
+            self._hub_status = None
         if self.ecu_driver is not None:
             self.ecu_driver.service(now)
         if not self.buses.up:
