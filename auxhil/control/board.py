@@ -49,7 +49,8 @@ class BoardFrame(NamedTuple):
 class FrameBoard:
     """The record over a memory map of descriptor ``fd`` (``create`` sizes a new one)."""
 
-    def __init__(self, fd: int, input_names: Sequence[str], output_names: Sequence[str]) -> None:
+    def __init__(self, fd: int, input_names: Sequence[str], output_names: Sequence[str],
+                 defaults: Mapping[str, float] | None = None) -> None:
         self.fd = fd
         self.input_names = tuple(input_names)
         self.output_names = tuple(output_names)
@@ -60,17 +61,18 @@ class FrameBoard:
         self._seq = 0
         self._inputs = itemgetter(*self.input_names) if len(self.input_names) > 1 else None
         self._outputs = itemgetter(*self.output_names) if len(self.output_names) > 1 else None
-        #: what an input the frame's mapping does not carry reads (the plant's default for it: the value the
-        #: plant stepped with); an input without one reads NaN
-        self.defaults: Mapping[str, float] = {}
+        #: every input at what it reads when a frame's mapping does not carry it (``defaults``: the plant's
+        #: default, the value the plant stepped with); an input without one reads NaN
+        self._fill = {n: (defaults or {}).get(n, math.nan) for n in self.input_names}
 
     @classmethod
-    def create(cls, input_names: Sequence[str], output_names: Sequence[str]) -> FrameBoard:
+    def create(cls, input_names: Sequence[str], output_names: Sequence[str],
+               defaults: Mapping[str, float] | None = None) -> FrameBoard:
         """A new board on a new anonymous memory file (sequence 0: nothing published)."""
         fd = os.memfd_create("auxhil-frame", 0)  # not inherited; passed to the server's process by pass_fds
         n = 2 + len(COUNTERS) + len(input_names) + len(output_names)
         os.ftruncate(fd, _SEQ.size + 8 * n)
-        return cls(fd, input_names, output_names)
+        return cls(fd, input_names, output_names, defaults)
 
     # -- the loop's side -------------------------------------------------------
 
@@ -82,8 +84,8 @@ class FrameBoard:
         try:
             ins = self._inputs(inputs) if self._inputs is not None else [inputs[n] for n in self.input_names]
         except KeyError:
-            defaults = self.defaults
-            ins = [inputs.get(n, defaults.get(n, math.nan)) for n in self.input_names]
+            given = {**self._fill, **inputs}
+            ins = self._inputs(given) if self._inputs is not None else [given[n] for n in self.input_names]
         try:
             outs = self._outputs(outputs) if self._outputs is not None else [outputs[n] for n in self.output_names]
         except KeyError:

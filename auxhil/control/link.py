@@ -178,8 +178,8 @@ class ServerProcess:
     def start(self, timeout_s: float = 30.0) -> None:
         hub = self.hub
         inputs = tuple(dict.fromkeys([*INPUTS, *hub.defaults]))
-        self.board = FrameBoard.create(inputs, hub.output_names)
-        self.board.defaults = {k: float(v) for k, v in hub.defaults.items() if v is not None}
+        self.board = FrameBoard.create(inputs, hub.output_names,
+                                       {k: float(v) for k, v in hub.defaults.items() if v is not None})
         ours, theirs = socket.socketpair()
         cmd = [sys.executable, "-m", "auxhil.control.remote", str(theirs.fileno()), str(self.board.fd)]
         self.process = subprocess.Popen(cmd, pass_fds=(theirs.fileno(), self.board.fd), stdin=subprocess.DEVNULL)

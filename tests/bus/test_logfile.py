@@ -10,15 +10,14 @@ from __future__ import annotations
 import datetime
 import gzip
 import json
-import os
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import can
 import pytest
+
+from .helpers import record_then_kill_9
 
 CHILD = r"""
 import json, logging, resource, signal, sys
@@ -108,23 +107,7 @@ def test_a_gzip_log_is_whole_members_readable_at_every_commit(tmp_path: Path) ->
 
 def test_kill_9_while_recording_asc_gz_leaves_a_file_zcat_reads_to_about_a_second_before(tmp_path: Path) -> None:
     target = tmp_path / "run.asc.gz"
-    root = Path(__file__).resolve().parents[2]
-    env = dict(os.environ, PYTHONPATH=str(root) + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    cmd = [sys.executable, "-m", "auxhil", "run", "--quiet", "--record", str(target)]  # the built-in ECU, virtual bus
-    proc = subprocess.Popen(cmd, cwd=root, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    try:
-        end = time.monotonic() + 60
-        while time.monotonic() < end and (not target.exists() or target.stat().st_size < 200):
-            assert proc.poll() is None, proc.stderr.read() if proc.stderr else ""
-            time.sleep(0.05)  # until the first commit with frames
-        time.sleep(3.0)
-        killed_at = time.time()
-        proc.send_signal(signal.SIGKILL)
-        proc.wait(timeout=30)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-        proc.communicate()
+    killed_at = record_then_kill_9(target, target, 199)  # until the first commit with frames
     zcat = subprocess.run(["gzip", "-dc", str(target)], capture_output=True, check=False)
     assert zcat.returncode == 0, zcat.stderr  # no "unexpected end of file": every member is whole
     frames = list(can.LogReader(str(target)))  # times relative to the trigger block's start

@@ -2,11 +2,7 @@
 
 from __future__ import annotations
 
-import os
-import signal
 import subprocess
-import sys
-import time
 from pathlib import Path
 
 import can
@@ -16,7 +12,8 @@ from asammdf import MDF
 
 from auxhil.bus import mf4spool
 
-ROOT = Path(__file__).resolve().parents[2]
+from .helpers import ROOT, daemon_env, record_command, record_then_kill_9
+
 T0 = 1.7e9
 
 
@@ -87,30 +84,10 @@ def test_a_leftover_spool_is_recovered_beside_the_target_without_overwriting(tmp
     assert mf4spool.recover_leftover(target) is None
 
 
-def _env() -> dict[str, str]:
-    e = dict(os.environ)
-    e["PYTHONPATH"] = str(ROOT) + os.pathsep + e.get("PYTHONPATH", "")
-    return e
-
-
 def test_kill_9_while_recording_mf4_loses_about_a_second_and_the_next_start_recovers_it(tmp_path: Path) -> None:
     target = tmp_path / "run.mf4"
     spool = mf4spool.spool_path(target)
-    cmd = [sys.executable, "-m", "auxhil", "run", "--quiet", "--record", str(target)]  # the built-in ECU, virtual bus
-    proc = subprocess.Popen(cmd, cwd=ROOT, env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    try:
-        end = time.monotonic() + 60
-        while time.monotonic() < end and (not spool.exists() or spool.stat().st_size <= 144):
-            assert proc.poll() is None, proc.stderr.read() if proc.stderr else ""
-            time.sleep(0.05)  # until the first commit (the BLF header alone is 144 bytes)
-        time.sleep(3.0)
-        killed_at = time.time()
-        proc.send_signal(signal.SIGKILL)
-        proc.wait(timeout=30)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-        proc.communicate()
+    killed_at = record_then_kill_9(target, spool, 144)  # the BLF header alone is 144 bytes
     assert not target.exists()  # python-can's MF4Writer would have left 0 bytes; the spool is the recording
     frames = list(can.LogReader(str(spool)))  # a plain BLF file, readable as it was left
     assert len(frames) > 500
@@ -118,7 +95,8 @@ def test_kill_9_while_recording_mf4_loses_about_a_second_and_the_next_start_reco
     lost_s = killed_at - frames[-1].timestamp
     assert lost_s < 2.5, f"{lost_s:.2f} s lost"  # commits every second (plus the writer's poll and a loaded machine)
     # the next recording to the same file converts the leftover first
-    again = subprocess.run([*cmd, "--duration", "0.5"], cwd=ROOT, env=_env(), capture_output=True, text=True,
+    again = subprocess.run([*record_command(target), "--duration", "0.5"], cwd=ROOT, env=daemon_env(),
+                           capture_output=True, text=True,
                            timeout=120, check=False)
     assert again.returncode == 0, again.stderr
     recovered = tmp_path / "run.recovered.mf4"

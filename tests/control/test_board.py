@@ -53,9 +53,8 @@ def test_nothing_is_read_before_the_first_frame_and_an_unnamed_input_is_left_out
 
 
 def test_an_input_the_frame_does_not_carry_reads_the_plants_default() -> None:
-    board = FrameBoard.create(INPUTS, OUTPUTS)
+    board = FrameBoard.create(INPUTS, OUTPUTS, {"electrical_load_w": 350.0})  # the value the plant stepped with
     try:
-        board.defaults = {"electrical_load_w": 350.0}  # the value the plant stepped with
         board.publish(3, 0.0048, range(len(COUNTERS)), {"engine_speed_rpm": 800.0, "ac_duty": 0.5},
                       {"time_s": 0.0048, "alt_current_a": 12.5, "battery_voltage_v": 14.1, "pump_pressure_bar": 3.0})
         f = board.read()
