@@ -171,19 +171,22 @@ def test_the_page_loads_clean_and_its_values_follow_the_ecu(page: Page) -> None:
 def test_an_override_on_enter_holds_the_input_and_release_hands_it_back(page: Page, daemon: Daemon) -> None:
     field = page.page.locator('input[data-override="engine_speed_rpm"]')
     field.fill("3000")
-    t0 = time.monotonic()
-    field.press("Enter")
-    wait_for(lambda: daemon.get("/signals")["inputs"]["engine_speed_rpm"] == 3000.0, 0.5,
-             "the server to report the override of 3000 rpm")
-    assert time.monotonic() - t0 < 0.5
-    row = page.page.locator('tr[data-row="engine_speed_rpm"]')
-    sync_api.expect(row).to_have_class(re.compile("overridden"))
-    page.page.locator('[data-release="engine_speed_rpm"]').click()
-    wait_for(lambda: "engine_speed_rpm" not in daemon.get("/status")["overrides"], 2.0, "the release")
-    wait_for(lambda: daemon.get("/signals")["inputs"]["engine_speed_rpm"] != 3000.0, 2.0,
-             "the ECU's value back on the input")
-    sync_api.expect(row).not_to_have_class(re.compile("overridden"))
-    assert page.errors == []
+    try:
+        t0 = time.monotonic()
+        field.press("Enter")
+        wait_for(lambda: daemon.get("/signals")["inputs"]["engine_speed_rpm"] == 3000.0, 0.5,
+                 "the server to report the override of 3000 rpm")
+        assert time.monotonic() - t0 < 0.5
+        row = page.page.locator('tr[data-row="engine_speed_rpm"]')
+        sync_api.expect(row).to_have_class(re.compile("overridden"))
+        page.page.locator('[data-release="engine_speed_rpm"]').click()
+        wait_for(lambda: "engine_speed_rpm" not in daemon.get("/status")["overrides"], 2.0, "the release")
+        wait_for(lambda: daemon.get("/signals")["inputs"]["engine_speed_rpm"] != 3000.0, 2.0,
+                 "the ECU's value back on the input")
+        sync_api.expect(row).not_to_have_class(re.compile("overridden"))
+        assert page.errors == []
+    finally:  # the daemon is shared by the module's tests: a failure here must not leave the override to them
+        daemon.http.delete("/overrides/engine_speed_rpm")
 
 
 def test_every_catalogue_fault_has_a_button_that_injects_it_and_a_clear_button(page: Page, daemon: Daemon) -> None:
