@@ -121,20 +121,24 @@ names = ",".join(["engine_speed_rpm", "crank_load_torque_nm", "ac_torque_nm", "a
                   "alt_current_a", "alt_exc_current_a", "alt_duty", "battery_voltage_v", "battery_current_a",
                   "battery_soc", "ac_swash_angle_deg", "ac_mass_flow_kg_s", "pump_pressure_bar", "pump_flow_l_min",
                   "alt_voltage_v", "electrical_load_w", "ac_clutch", "ac_duty", "pump_valve_duty"])
-gaps, n = [], 0
+gaps, n, closed = [], 0, None
 with connect(url.replace("http", "ws", 1).replace("/?token=", f"/api/v1/stream?signals={names}&rate_hz=100&token="),
              additional_headers={"Origin": url.split("/?")[0]}) as ws:
     end = time.monotonic() + seconds
     last = None
     while time.monotonic() < end:
-        ws.recv(timeout=5)
+        try:
+            ws.recv(timeout=5)
+        except Exception as err:  # the stream ended before its time: reported, the run goes on
+            closed = f"after {n} messages: {err!r}"
+            break
         now = time.monotonic()
         if last is not None:
             gaps.append(now - last)
         last = now
         n += 1
 print(json.dumps({"messages": n, "seconds": seconds, "max_gap_ms": max(gaps) * 1e3 if gaps else None,
-                  "gaps_over_50ms": sum(g > 0.05 for g in gaps)}))
+                  "gaps_over_50ms": sum(g > 0.05 for g in gaps), "closed": closed}))
 """
 
 SUMMARY = re.compile(r"compute median/p99/max (\d+)/(\d+)/(\d+) us .*? late max (\d+) us overruns (\d+)")
@@ -227,7 +231,8 @@ def _arm_summary(runs: list[dict[str, Any]]) -> dict[str, Any]:
             lat = [x for r in runs for x in r["poller"].get(key, [])]
             if lat:
                 out[name] = {"median": statistics.median(lat), "max": max(lat), "writes": len(lat)}
-        out["stream_max_gap_ms"] = max(r["stream"]["max_gap_ms"] for r in runs)
+        out["stream_max_gap_ms"] = max(r["stream"]["max_gap_ms"] or 0.0 for r in runs)
+        out["streams_closed_early"] = [r["stream"]["closed"] for r in runs if r["stream"].get("closed")]
     if runs and "bad" in runs[0]:
         out["bad_requests"] = [{
             "refused": r["bad"]["bad"], "seconds": round(r["bad"]["bad_s"], 2),
@@ -320,7 +325,9 @@ def _print(method: str, res: dict[str, Any], a: argparse.Namespace) -> None:
             print(f"[{method}] write-to-effect ({what}): median {lat['median']} frames, "
                   f"max {lat['max']} over {lat['writes']} writes")
     print(f"[{method}] stream: largest gap between messages {w['stream_max_gap_ms']:.1f} ms over {a.runs} x "
-          f"{a.seconds - 1.5:.0f} s at 100 Hz")
+          f"{a.seconds - 1.5:.0f} s at 100 Hz; streams that ended early: {len(w['streams_closed_early'])}")
+    for closed in w["streams_closed_early"]:
+        print(f"[{method}]   a stream ended {closed}")
     for arm in ("bad", "bad_old"):
         for b in res.get(arm, {}).get("bad_requests", []):
             print(f"[{method}] {'old tree: ' if arm == 'bad_old' else ''}1000 bad requests ({b['refused']} refused "

@@ -7,8 +7,9 @@ hub's counters, every input and every output, as float64 at fixed places
 (:meth:`FrameBoard.read`) takes a consistent copy with a sequence lock: the
 writer makes the sequence number odd, writes the record, makes it even
 again; a reader copies the record between two reads of the number and tries
-again when they differ or are odd.  The reader never blocks the writer; the
-writer is never torn by a reader.  Each write is a separate ``pack_into``
+again when they differ or are odd (a writer stopped in the middle of a write
+leaves the reader its last consistent copy).  The reader never blocks the
+writer; the writer is never torn by a reader.  Each write is a separate ``pack_into``
 (one memory copy), so the three stores reach the memory in program order on
 the machines the daemon runs on (x86, whose stores are not reordered).
 
@@ -31,8 +32,10 @@ from typing import NamedTuple
 #: the hub's counters carried with each frame, in this order
 COUNTERS = ("frames", "commands", "rejected_full", "cancelled", "events", "queued")
 _SEQ = struct.Struct("<q")
-#: a reader gives up after this many torn copies in a row (the writer rewrites it every frame: never in practice)
-_TRIES = 1000
+#: how long a reader waits for a write in progress to end before it takes the last frame it read, s: a
+#: write takes microseconds, but a writer stopped in the middle of one (a VM whose vCPU the host descheduled,
+#: a debugger) would hold it for as long as it is stopped, and the reader runs in the server's event loop
+_WAIT_S = 0.002
 
 
 class BoardFrame(NamedTuple):
@@ -64,6 +67,10 @@ class FrameBoard:
         #: every input at what it reads when a frame's mapping does not carry it (``defaults``: the plant's
         #: default, the value the plant stepped with); an input without one reads NaN
         self._fill = {n: (defaults or {}).get(n, math.nan) for n in self.input_names}
+        #: a frame has come without every input: fill each one from ``_fill``
+        self._merge = False
+        #: the last consistent frame this side read
+        self._last: BoardFrame | None = None
 
     @classmethod
     def create(cls, input_names: Sequence[str], output_names: Sequence[str],
@@ -81,9 +88,12 @@ class FrameBoard:
         """Write one frame (the loop, after the plant step); an input the frame did not name reads its default."""
         ins: Sequence[float]
         outs: Sequence[float]
+        if self._merge:  # the frames do not carry every input: filled without an exception per frame
+            inputs = {**self._fill, **inputs}
         try:
             ins = self._inputs(inputs) if self._inputs is not None else [inputs[n] for n in self.input_names]
         except KeyError:
+            self._merge = True
             given = {**self._fill, **inputs}
             ins = self._inputs(given) if self._inputs is not None else [given[n] for n in self.input_names]
         try:
@@ -100,19 +110,32 @@ class FrameBoard:
     # -- the reader's side -------------------------------------------------------
 
     def read(self) -> BoardFrame | None:
-        """The latest frame, consistent; None before the first one."""
+        """The latest frame, consistent; None before the first one.
+
+        While a write is in progress the reader tries again; if the write has not ended after
+        :data:`_WAIT_S` (the writer was stopped in the middle of it), the last frame this reader read
+        is the latest consistent one, and it is returned (None if it has read none).
+        """
         m = self._map
-        for attempt in range(_TRIES):
+        deadline = 0.0
+        attempt = 0
+        while True:
             before = _SEQ.unpack_from(m, 0)[0]
             if before == 0:
                 return None
             if not before & 1:
                 values = self._record.unpack_from(m, _SEQ.size)
                 if _SEQ.unpack_from(m, 0)[0] == before:
-                    return self._frame(values)
+                    self._last = self._frame(values)
+                    return self._last
+            attempt += 1
             if attempt > 10:
+                now = time.monotonic()
+                if not deadline:
+                    deadline = now + _WAIT_S
+                elif now > deadline:
+                    return self._last
                 time.sleep(0)  # the writer was preempted in the middle of a write: let it finish
-        raise RuntimeError("frame board: expected a consistent frame, but every copy was torn")
 
     def _frame(self, values: tuple[float, ...]) -> BoardFrame:
         k = 2 + len(COUNTERS)

@@ -108,7 +108,12 @@ class Stream:
         self._conn = conn.__enter__()  # the Stream owns the connection's life: close() ends it
 
     def recv(self, timeout_s: float | None = None) -> StreamSample:
-        data = json.loads(self._conn.recv(timeout_s))
+        try:
+            data = json.loads(self._conn.recv(timeout_s))
+        except ConnectionClosed as closed:  # the server ended the stream: a defect there (1011) says so
+            if closed.rcvd is None or closed.rcvd.code != 1011:
+                raise
+            raise ControlRequestError(500, {"error": closed.rcvd.reason, "path": "stream"}) from closed
         if "error" in data:  # a refused stream: the body, then a close with code 4000 + HTTP status
             status = 400
             try:

@@ -40,6 +40,7 @@ Endpoints (JSON; docs/control.md has the bodies)::
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import difflib
 import json
 import logging
@@ -263,6 +264,10 @@ class _Api:
                 await asyncio.sleep(max(0.0, delay))
         except (WebSocketDisconnect, OSError):
             return
+        except Exception:  # a defect: the client gets a close code that says so, not a dropped connection
+            LOG.exception("control: the stream failed")
+            with contextlib.suppress(Exception):
+                await ws.close(code=1011, reason="the stream failed: see the daemon's log")
 
     def _stream_args(self, ws: WebSocket) -> tuple[list[str], float]:
         known = list(self.hub.output_names) + [n for n in INPUTS if n not in self.hub.output_names]

@@ -85,3 +85,30 @@ def test_a_reader_in_another_process_never_sees_a_torn_frame() -> None:
         board.close()
     assert result["ticks"] == 200 and result["reads"] >= 200  # it read while the frames changed under it
     assert result["torn"] == 0
+
+
+def test_a_writer_stopped_in_the_middle_of_a_write_leaves_the_reader_its_last_frame() -> None:
+    # the writer's first half of a write (the sequence odd, part of the record new), then nothing: a
+    # daemon whose vCPU the host stopped there, as seen by the server's process
+    board = FrameBoard.create(INPUTS, OUTPUTS)
+    fresh = FrameBoard(board.fd, INPUTS, OUTPUTS)  # a reader that has read nothing yet
+    try:
+        board.publish(5, 0.008, range(len(COUNTERS)), dict.fromkeys(INPUTS, 5.0), dict.fromkeys(OUTPUTS, 5.0))
+        first = board.read()
+        assert first is not None and first.tick == 5
+        seq = board._seq
+        mapped = board._map
+        mapped[:8] = (seq + 1).to_bytes(8, "little")  # odd: a write in progress
+        mapped[8:24] = (6.0).hex().encode()[:16].ljust(16, b"\0")  # the new record, begun
+        t0 = time.monotonic()
+        again = board.read()
+        waited = time.monotonic() - t0
+        assert again == first  # the last consistent frame, not a torn one, and no exception
+        assert fresh.read() is None  # it has no consistent frame to give
+        assert waited < 0.5  # it does not spin on the server's event loop for as long as the writer is stopped
+        board.publish(6, 0.0096, range(len(COUNTERS)), dict.fromkeys(INPUTS, 6.0), dict.fromkeys(OUTPUTS, 6.0))
+        latest = fresh.read()
+        assert latest is not None and latest.tick == 6 and latest.outputs["alt_current_a"] == 6.0
+    finally:
+        fresh._map.close()
+        board.close()

@@ -57,3 +57,17 @@ def test_inject_clear_and_status(bench: Any) -> None:
     with pytest.raises(ControlRequestError) as err:
         bench.client.clear(fault.id)
     assert err.value.status == 404
+
+
+def test_a_stream_the_server_fails_ends_with_a_500_not_a_dropped_connection(bench: Any) -> None:
+    with bench.client.stream(["alt_current_a"], rate_hz=100) as stream:
+        stream.recv(10.0)
+        bench.runner.pause()
+        bench.hub.snapshot = object()  # a defect behind the stream: its frame has no tick
+        with pytest.raises(ControlRequestError) as err:
+            for _ in range(100):
+                stream.recv(10.0)
+    bench.hub.snapshot = None
+    bench.runner.resume()
+    assert err.value.status == 500
+    assert err.value.path == "stream" and "daemon's log" in err.value.error
