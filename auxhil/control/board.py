@@ -91,11 +91,10 @@ class FrameBoard:
         if self._merge:  # the frames do not carry every input: filled without an exception per frame
             inputs = {**self._fill, **inputs}
         try:
-            ins = self._inputs(inputs) if self._inputs is not None else [inputs[n] for n in self.input_names]
+            ins = self._input_values(inputs)
         except KeyError:
             self._merge = True
-            given = {**self._fill, **inputs}
-            ins = self._inputs(given) if self._inputs is not None else [given[n] for n in self.input_names]
+            ins = self._input_values({**self._fill, **inputs})
         try:
             outs = self._outputs(outputs) if self._outputs is not None else [outputs[n] for n in self.output_names]
         except KeyError:
@@ -106,6 +105,9 @@ class FrameBoard:
         self._record.pack_into(m, _SEQ.size, tick, time_s, *counters, *ins, *outs)
         _SEQ.pack_into(m, 0, seq + 2)
         self._seq = seq + 2
+
+    def _input_values(self, inputs: Mapping[str, float]) -> Sequence[float]:
+        return self._inputs(inputs) if self._inputs is not None else [inputs[n] for n in self.input_names]
 
     # -- the reader's side -------------------------------------------------------
 

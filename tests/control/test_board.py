@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import struct
 import subprocess
 import sys
 import time
@@ -99,7 +100,7 @@ def test_a_writer_stopped_in_the_middle_of_a_write_leaves_the_reader_its_last_fr
         seq = board._seq
         mapped = board._map
         mapped[:8] = (seq + 1).to_bytes(8, "little")  # odd: a write in progress
-        mapped[8:24] = (6.0).hex().encode()[:16].ljust(16, b"\0")  # the new record, begun
+        struct.pack_into("<2d", mapped, 8, 6.0, 0.0096)  # the new record begun: its tick and time, no more
         t0 = time.monotonic()
         again = board.read()
         waited = time.monotonic() - t0
