@@ -17,10 +17,14 @@ import json
 import logging
 import os
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from types import ModuleType
+from typing import Any, TypeVar, cast
 
 LOG = logging.getLogger(__name__)
+
+T = TypeVar("T")
 
 
 def cache_dir() -> Path:
@@ -71,3 +75,27 @@ def save(kind: str, key: str, value: Any) -> None:
             raise
     except (OSError, TypeError, ValueError) as err:
         LOG.debug("%s: cannot store %s (%s)", path, kind, err)
+
+
+def stored(kind: str, key: str, compute: Callable[[], T]) -> T:
+    """The stored value of ``key``, else ``compute()``, stored for the next process."""
+    value = load(kind, key)
+    if value is None:
+        value = compute()
+        save(kind, key, value)
+    return cast(T, value)
+
+
+_source_hashes: dict[tuple[str, ...], str] = {}
+
+
+def source_hash(*modules: ModuleType) -> str:
+    """A hash of the modules' source files: part of the key of a value their code computes."""
+    files = tuple(str(m.__file__) for m in modules)
+    digest = _source_hashes.get(files)
+    if digest is None:
+        h = hashlib.sha256()
+        for f in files:
+            h.update(Path(f).read_bytes())
+        digest = _source_hashes[files] = h.hexdigest()[:16]
+    return digest

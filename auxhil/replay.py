@@ -33,11 +33,11 @@ import os
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from datetime import datetime
+from itertools import chain
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import can
-import numpy as np
 from can.io.asc import ASCWriter
 from can.io.player import MESSAGE_READERS
 
@@ -47,10 +47,16 @@ from auxhil.config import Config, config_from_data
 from auxhil.errors import LogError, MissingExtraError
 from auxhil.faults.schedule import ScheduledFault
 from auxhil.faults.session import FaultEvent
+from auxhil.lazyimport import lazy
 from auxhil.logread import LogSource, log_suffix
 from auxhil.plant.base import Fidelity
 from auxhil.plant.plant import Plant, build_plant
 from auxhil.replayfaults import FaultRun
+
+if TYPE_CHECKING:
+    import numpy as np
+else:  # numpy runs when first used: a replay's or the daemon's start-up uses none (docs/speed.md)
+    np = lazy("numpy")
 
 LOG = logging.getLogger(__name__)
 
@@ -107,6 +113,8 @@ class _CsvStream:
         self._fh: IO[str] = path.open("w", encoding="utf-8", newline="\n")
         self._fh.write(",".join(columns) + "\n")
         self._rows: list[list[float]] = []
+        #: numpy.savetxt's line for ``fmt="%.9g"``, written without numpy (a replay's start-up uses none)
+        self._line = ",".join(["%.9g"] * len(columns)) + "\n"
 
     def add(self, row: list[float]) -> None:
         self._rows.append(row)
@@ -115,7 +123,8 @@ class _CsvStream:
 
     def _flush(self) -> None:
         if self._rows:
-            np.savetxt(self._fh, np.asarray(self._rows, dtype=float), delimiter=",", fmt="%.9g")
+            # one % per chunk, as simulate.csv_rows formats numpy's rows
+            self._fh.write((self._line * len(self._rows)) % tuple(map(float, chain.from_iterable(self._rows))))
             self._rows.clear()
 
     def close(self) -> None:

@@ -16,11 +16,15 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Protocol
-
-import numpy as np
+from typing import TYPE_CHECKING, Any, Protocol
 
 from auxhil.errors import MissingExtraError
+from auxhil.lazyimport import lazy
+
+if TYPE_CHECKING:
+    import numpy as np
+else:  # numpy runs when first used: a replay's or the daemon's start-up uses none (docs/speed.md)
+    np = lazy("numpy")
 
 #: plot panels: (title, left-axis signals, right-axis signals)
 PANELS: tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...] = (

@@ -31,15 +31,13 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from treeopts import add_tree_options, tree_env, trees
+
 HERE = Path(__file__).resolve().parent
 
 
 def _json(cmd: list[str], pythonpath: str | None) -> dict[str, Any]:
-    env = dict(os.environ)
-    if pythonpath:
-        env["PYTHONPATH"] = pythonpath
-    else:
-        env.pop("PYTHONPATH", None)
+    env = tree_env(pythonpath)
     # run outside the worktree: ``python -m`` puts its working directory first on sys.path
     with tempfile.TemporaryDirectory() as tmp:
         out = subprocess.run(cmd, env=env, capture_output=True, text=True, check=True, cwd=tmp).stdout
@@ -64,21 +62,14 @@ def figures(pythonpath: str | None, seconds: float, sets: list[str]) -> dict[str
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--old", required=True, help="the older tree (its auxhil/ on PYTHONPATH)")
-    parser.add_argument("--new", help="the newer tree (default: the one this script's venv installs)")
+    add_tree_options(parser)
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--seconds", type=float, default=10.0, help="auxhil bench --seconds (default 10)")
-    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                        help="parameter override for this tree only (repeatable): what a feature costs")
-    parser.add_argument("--old-set", action="append", default=[], metavar="KEY=VALUE",
-                        help="parameter override for the old tree only (repeatable)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
-    old = str(Path(args.old).resolve())
-    new = str(Path(args.new).resolve()) if args.new else None
     runs: dict[str, list[dict[str, float]]] = {"old": [], "new": []}
     for i in range(args.runs):
-        for label, path, sets in (("old", old, args.old_set), ("new", new, args.set)):
+        for label, (path, sets) in trees(args).items():
             runs[label].append(figures(path, args.seconds, sets))
             if not args.json:
                 print(f"run {i + 1} {label}: {json.dumps(runs[label][-1])}", flush=True)

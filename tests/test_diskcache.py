@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import math
 from pathlib import Path
 
@@ -49,3 +50,31 @@ def test_a_store_that_cannot_be_written_only_means_no_value(_cache: Path) -> Non
     _cache.write_text("a file where the folder should be", encoding="utf-8")
     diskcache.save("thing", "k", [1.0])  # no exception
     assert diskcache.load("thing", "k") is None
+
+
+def test_stored_computes_once_and_gives_the_stored_value_after() -> None:
+    calls: list[int] = []
+
+    def compute() -> list[float]:
+        calls.append(1)
+        return [1.0 / 7.0, 2.5]
+
+    assert diskcache.stored("thing", "once", compute) == [1.0 / 7.0, 2.5]
+    assert diskcache.stored("thing", "once", compute) == [1.0 / 7.0, 2.5]
+    assert len(calls) == 1
+    assert diskcache.stored("thing", "other", compute) == [1.0 / 7.0, 2.5]
+    assert len(calls) == 2
+
+
+def test_a_source_hash_changes_with_the_source(tmp_path: Path) -> None:
+    src = tmp_path / "made.py"
+    src.write_text("X = 1\n", encoding="utf-8")
+    spec = importlib.util.spec_from_file_location("made", src)
+    assert spec is not None
+    module = importlib.util.module_from_spec(spec)
+    first = diskcache.source_hash(module)
+    assert first == diskcache.source_hash(module)
+    diskcache._source_hashes.clear()  # a new process reads the file again
+    src.write_text("X = 2\n", encoding="utf-8")
+    assert diskcache.source_hash(module) != first
+    assert diskcache.source_hash(module, diskcache) != diskcache.source_hash(module)

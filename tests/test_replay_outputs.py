@@ -7,10 +7,11 @@ from datetime import datetime
 from pathlib import Path
 
 import can
+import numpy as np
 import pytest
 
 from auxhil.config import load_config
-from auxhil.replay import replay_log
+from auxhil.replay import _CSV_CHUNK, _CsvStream, replay_log
 
 LOGS = "can-logs"
 
@@ -52,3 +53,20 @@ def test_simulator_frames_are_tx_and_log_frames_keep_their_direction(shared_refe
     inputs = [(m.arbitration_id, m.is_rx) for m in frames if m not in sim]
     assert sorted(inputs) == sorted((i, rx) for i, rx in given if i not in sim_ids)
     assert {m.channel for m in sim} <= {m.channel for m in frames if m not in sim}  # on the log's bus
+
+
+def test_the_signals_csv_is_written_as_numpy_savetxt_writes_it(tmp_path: Path) -> None:
+    """The replay writes its CSV without numpy, in simulate's format: ``numpy.savetxt(fmt="%.9g")``."""
+    rng = np.random.default_rng(7)
+    rows = rng.normal(size=(_CSV_CHUNK + 5, 4)) * 10.0 ** rng.integers(-12, 12, size=(_CSV_CHUNK + 5, 4))
+    rows[0] = [0.0, -0.0, 1e308, 5e-324]
+    rows[1] = [1.0, 12345678901.0, -1.5, 0.1]
+    stream = _CsvStream(tmp_path / "signals.csv", ("a", "b", "c", "d"))
+    for row in rows.tolist():
+        stream.add(row)
+    stream.add([True, 3, 2.5, -7])  # bools and ints are written as floats, as numpy's array makes them
+    stream.close()
+    with (tmp_path / "ref.csv").open("w", encoding="utf-8", newline="\n") as fh:
+        fh.write("a,b,c,d\n")
+        np.savetxt(fh, np.vstack([rows, [[1.0, 3.0, 2.5, -7.0]]]), delimiter=",", fmt="%.9g")
+    assert (tmp_path / "signals.csv").read_bytes() == (tmp_path / "ref.csv").read_bytes()

@@ -68,6 +68,39 @@ def test_a_start_up_imports_only_what_the_command_uses(command: str, jobs: dict[
     _imported(jobs[command], tmp_path, cache)  # fills the store
     imported = _imported(jobs[command], tmp_path, cache)
     assert imported & NEVER == set()
-    assert {"auxhil", "numpy", "yaml"} <= imported  # the walk sees the modules
-    if command == "simulate":  # no bus
+    assert {"auxhil", "yaml"} <= imported  # the walk sees the modules
+    if command == "simulate":  # no bus; its table of rows is numpy's
         assert imported & {"can", "cantools", "multiprocessing"} == set()
+        assert "numpy" in imported
+    else:  # the plant's tables are stored, its states plain floats, the replay's CSV written by hand
+        assert "can" in imported
+        assert "numpy" not in imported
+
+
+BUILD = textwrap.dedent("""
+    import pickle, sys
+    import auxhil.runtime.isolated
+    from auxhil.config import load_config
+    from auxhil.plant.plant import build_plant
+    cfg = load_config().with_overrides({"alternator.stator_resistance_ohm": 0.031,
+                                        "compressor.torque_table_points": 17, "pump.vane_mass_kg": 0.0061})
+    sys.stdout.buffer.write(pickle.dumps((cfg, build_plant(cfg, "hil"))))
+""")
+
+LOAD = textwrap.dedent("""
+    import pickle, sys
+    import auxhil.runtime.isolated
+    config, plant = pickle.loads(sys.stdin.buffer.read())
+    plant.step({"engine_speed_rpm": 900.0})
+    sys.stdout.write(type(sys.modules.get("numpy")).__name__)
+""")
+
+
+def test_a_plant_a_reload_built_and_computed_takes_no_numpy_in_the_daemon(tmp_path: Path) -> None:
+    """A reload's child computes the tables of new parameters with numpy; what it hands the daemon is plain
+    Python, so that the daemon's frame never pays numpy's first import."""
+    env = {**os.environ, "AUXHIL_CACHE_DIR": str(tmp_path / "empty")}
+    built = subprocess.run([sys.executable, "-c", BUILD], capture_output=True, env=env, timeout=120, check=True)
+    loaded = subprocess.run([sys.executable, "-c", LOAD], input=built.stdout, capture_output=True, env=env,
+                            timeout=120, check=True)
+    assert loaded.stdout.decode() == "_LazyModule"  # bound, never executed

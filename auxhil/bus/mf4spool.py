@@ -28,13 +28,18 @@ import logging
 from collections.abc import Iterable, Iterator
 from datetime import datetime
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import can
-import numpy as np
 
 from auxhil import lazymf4
 from auxhil.errors import LogError, MissingExtraError
+from auxhil.lazyimport import lazy
+
+if TYPE_CHECKING:
+    import numpy as np
+else:  # numpy runs when first used: a replay's or the daemon's start-up uses none (docs/speed.md)
+    np = lazy("numpy")
 
 LOG = logging.getLogger(__name__)
 

@@ -19,11 +19,21 @@ import io
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Literal
-
-import numpy as np
+from typing import TYPE_CHECKING, Any, Literal
 
 from auxhil.control.errors import ConflictError, MalformedRequestError, NotInstalledError, number, out_of_range, unknown
+from auxhil.lazyimport import lazy
+
+if TYPE_CHECKING:
+    import numpy as np
+else:  # numpy runs when first used: a replay's or the daemon's start-up uses none (docs/speed.md)
+    np = lazy("numpy")
+
+
+def load_numpy() -> None:
+    """numpy loaded now: a capture makes its buffers inside the frame, where numpy's first import would stall it."""
+    np.empty(0)
+
 
 Edge = Literal["rising", "falling"]
 EDGES: tuple[Edge, ...] = ("rising", "falling")

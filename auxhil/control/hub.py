@@ -39,7 +39,7 @@ from concurrent.futures import TimeoutError as FutureTimeout
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
-from auxhil.control.capture import Capture, CaptureSpec
+from auxhil.control.capture import Capture, CaptureSpec, load_numpy
 from auxhil.control.errors import BusyError, ControlError, MalformedRequestError, number, out_of_range, unknown
 from auxhil.control.events import Event, EventSink
 from auxhil.control.faults import EmptyCatalogue, FaultCatalogue, FaultEffect
@@ -155,6 +155,7 @@ class Hub:
         sink: EventSink | None = None,
         queue_size: int = QUEUE_SIZE,
     ) -> None:
+        load_numpy()  # before the first frame: the captures' buffers are numpy's
         self.frame_s = frame_s
         self.output_names = tuple(output_names)
         self.defaults = dict(defaults)

@@ -140,7 +140,7 @@ def _compressor(base: DeviceModel, active: Active) -> DeviceModel:
         elif name == "compressor.valve_stuck":
             held["ac_duty"] = float(args["duty"])
             if base.params.control != "external":
-                model = Compressor(dataclasses.replace(base.params, control="external"), base.fidelity)
+                model = base.with_control("external")
         else:
             raise NotImplementedError(name)
     return stuck(model, held)

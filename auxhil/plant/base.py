@@ -29,11 +29,15 @@ import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, ClassVar, Literal
-
-import numpy as np
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 from auxhil.errors import ModelError
+from auxhil.lazyimport import lazy
+
+if TYPE_CHECKING:
+    import numpy as np
+else:  # numpy runs when first used: a replay's or the daemon's start-up uses none (docs/speed.md)
+    np = lazy("numpy")
 
 Fidelity = Literal["hil", "mil"]
 FIDELITIES: tuple[Fidelity, ...] = ("hil", "mil")
@@ -180,12 +184,12 @@ def is_finite_state(x: State) -> bool:
         return True
     if isinstance(x, float):
         return math.isfinite(x)
-    if isinstance(x, np.ndarray):
-        return bool(np.isfinite(x).all())
+    if isinstance(x, (int, bool)) or x is None:  # before numpy's types: a state without arrays needs no numpy
+        return True
     if isinstance(x, list):
         return all(is_finite_state(v) for v in x)
     if hasattr(x, "__dataclass_fields__"):
         return all(is_finite_state(getattr(x, k)) for k in x.__dataclass_fields__)
-    if isinstance(x, (int, bool)) or x is None:
-        return True
+    if isinstance(x, np.ndarray):
+        return bool(np.isfinite(x).all())
     return bool(np.isfinite(np.asarray(x, dtype=float)).all())

@@ -46,8 +46,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from auxhil.config import Config
 from auxhil.errors import AuxhilError, ConfigError
 from auxhil.plant.plant import Plant, build_plant
@@ -101,8 +99,8 @@ def transfer_state(old: Plant, new: Plant) -> None:
         x_old = old.states[i]
         x_new = new.states[i]
         same = type(x_old) is type(x_new)
-        if same and isinstance(x_old, np.ndarray):
-            same = x_old.shape == x_new.shape
+        if same:  # an array's shape too (read off the state: a hil daemon that imported no numpy needs none)
+            same = getattr(x_old, "shape", None) == getattr(x_new, "shape", None)
         if same:
             new.states[i] = x_old
             new.held[i] = dict(old.held[i])

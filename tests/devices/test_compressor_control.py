@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -146,3 +147,17 @@ def test_torque_limit_step_from_above_is_followed_with_the_swash_lag() -> None:
     at_3tau = excess[round(3 * tau / FRAME) - window // 2]
     assert at_3tau <= 0.08 * excess[0]  # ... 95 % of the way after 3 tau (first order: e^-3 = 5 %)
     assert abs(excess[-1]) <= 0.01 * limit + 0.01 * excess[0]
+
+
+def test_the_torque_table_stored_between_processes_is_the_computed_one(tmp_path: Path,
+                                                                       monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("AUXHIL_CACHE_DIR", str(tmp_path / "cache"))
+    first = model(losses=True)  # computes and stores it
+    assert list((tmp_path / "cache").glob("compressor-torque-table-*.json"))
+    again = model(losses=True)  # reads it
+    computed = again._torque_table()
+    for c in (first, again):
+        assert [c._stroke_grid, c._table_speeds, c._table_rows] == computed
+        assert c._table_max_nm == max(max(row) for row in computed[2])
+    other = model(losses=True, torque_table_points=11)  # other parameters: another entry
+    assert len(other._stroke_grid) == 11 and other._table_rows == other._torque_table()[2]

@@ -22,7 +22,7 @@ from hypothesis import strategies as st
 
 from auxhil.devices.compressor import fast as fast_kernels
 from auxhil.devices.compressor.fast import FastMeanKernel
-from auxhil.devices.compressor.kernel import MAX_SWEEP_RAD, sweep_instant, sweep_mean
+from auxhil.devices.compressor.kernel import MAX_SWEEP_RAD, gauss_legendre, sweep_instant, sweep_mean
 
 from .compressor_helpers import inputs, model
 
@@ -169,3 +169,14 @@ def test_written_out_instant_sweep_equals_readable_anywhere(
     suction: float, discharge: float,
 ) -> None:
     _compare_instant(name, theta, dtheta, stroke, w, wdot, scale, valves=(suction, discharge))
+
+
+@pytest.mark.parametrize("n", range(1, 9))
+def test_the_gauss_legendre_rule_is_numpys_and_integrates_polynomials_of_degree_2n_minus_1(n: int) -> None:
+    nodes, weights = gauss_legendre(n)
+    ref_nodes, ref_weights = np.polynomial.legendre.leggauss(n)
+    np.testing.assert_allclose(nodes, ref_nodes, rtol=0, atol=5e-16)
+    np.testing.assert_allclose(weights, ref_weights, rtol=0, atol=5e-16)
+    for degree in range(2 * n):  # int_-1^1 x^d dx = 2 / (d + 1) for even d, 0 for odd d
+        exact = 2.0 / (degree + 1) if degree % 2 == 0 else 0.0
+        assert math.isclose(sum(w * x**degree for x, w in zip(nodes, weights)), exact, rel_tol=1e-13, abs_tol=1e-15)

@@ -7,12 +7,14 @@ definitions, finite differences and virtual work.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from auxhil.devices.pump import PumpMil, PumpParams
 from auxhil.devices.pump.geometry import (
+    _mean_friction_coefficient,
     displacement_m3_rad,
     mean_friction_coefficient,
     seal_volume_m3,
@@ -108,3 +110,14 @@ def test_port_table_reproduces_the_arc_overlap(vanes: int) -> None:
     np.testing.assert_allclose(g_in, full * in_inlet.mean(axis=1), atol=1e-3 * full)
     np.testing.assert_allclose(g_out, full * in_outlet.mean(axis=1), atol=1e-3 * full)
     assert np.all((g_in == 0) | (g_out == 0))  # lands >= one pitch: never both ports at once
+
+
+def test_the_friction_coefficient_stored_between_processes_is_the_computed_one(tmp_path: Path,
+                                                                               monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("AUXHIL_CACHE_DIR", str(tmp_path / "cache"))
+    p = params()
+    computed = _mean_friction_coefficient(p, 4096)
+    assert mean_friction_coefficient(p) == computed  # computed and stored
+    assert list((tmp_path / "cache").glob("pump-friction-coefficient-*.json"))
+    assert mean_friction_coefficient(p) == computed  # read back, to the last bit
+    assert mean_friction_coefficient(p, 64) == _mean_friction_coefficient(p, 64)  # another key

@@ -81,3 +81,15 @@ def test_clearing_a_fault_gives_the_healthy_model_back() -> None:
     assert plant.devices == healthy
     assert session.active() == ()
     assert [e.kind for e in session.events] == ["fault", "fault_cleared"]
+
+
+def test_the_valve_stuck_variant_of_an_internally_controlled_compressor_shares_its_tables() -> None:
+    """Made at a frame boundary: a copy under external control, no torque table built again."""
+    plant = auxhil.build_plant(auxhil.load_config(overrides=["compressor.control=internal"]), "hil")
+    i = [d.name for d in plant.devices].index("compressor")
+    healthy = plant.devices[i]
+    FaultSession(plant).inject("compressor.valve_stuck", {"duty": 0.4}, source="test")
+    inner = plant.devices[i].inner  # the stuck-inputs wrapper around the variant
+    assert inner.params.control == "external" and healthy.params.control == "internal"
+    assert inner._table_rows is healthy._table_rows
+    assert inner._fast is not healthy._fast  # each keeps its own valve pressures

@@ -32,9 +32,9 @@ def test_a_refusal_is_one_config_error_line(tmp_path: Path) -> None:
 
 def test_the_memory_limit_turns_an_exhausting_file_into_a_refusal(tmp_path: Path) -> None:
     path = write_config(tmp_path / "p.yaml")
-    # 64 MiB of address space, less than the child uses already: its next allocations fail, one refusal
+    # 16 MiB of address space, less than the child uses already (~30 MiB): its next allocations fail, one refusal
     with pytest.raises(ConfigError, match="expected"):
-        load_config_isolated(path, {}, memory_bytes=64 * 1024**2)
+        load_config_isolated(path, {}, memory_bytes=16 * 1024**2)
 
 
 def test_the_time_limit_stops_the_check(tmp_path: Path) -> None:

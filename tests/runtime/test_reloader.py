@@ -260,7 +260,7 @@ def test_a_heavy_reload_is_built_in_the_child_while_the_daemon_runs_its_frames(
     ("limits", "heavy", "reason"),
     [
         # less address space than the child's interpreter needs to start: its allocations fail
-        (ReloadLimits(memory_bytes=64 * 1024**2), False, "expected"),
+        (ReloadLimits(memory_bytes=16 * 1024**2), False, "expected"),
         # a 200 x 50 map takes seconds of CPU to generate: more than the 1 s the child is given
         (ReloadLimits(cpu_s=1), True, "expected the check to end within 1 s of CPU time, but it used more"),
         # and more than 1 s on the wall clock

@@ -114,6 +114,37 @@ class Stretch(NamedTuple):
     discharged_kg: float
 
 
+def gauss_legendre(n: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """Nodes (ascending) and weights of the ``n``-point Gauss-Legendre rule on ``[-1, 1]``.
+
+    Newton's method on the Legendre polynomial P_n from the estimate ``cos(pi (i + 3/4) / (n + 1/2))`` of
+    each root, the weights ``2 / ((1 - x^2) P_n'(x)^2)``: numpy's ``polynomial.legendre.leggauss`` to
+    5e-16 for ``n <= 8`` (``tests/devices/test_compressor_kernels.py``).  Written here so that building a
+    compressor does not import numpy: a replay's or the daemon's start-up uses none (docs/speed.md).
+    """
+    nodes: list[float] = []
+    weights: list[float] = []
+    for i in range(n):
+        x = -math.cos(math.pi * (i + 0.75) / (n + 0.5))
+        dp = 1.0
+        for _ in range(100):
+            p0, p1 = 1.0, x
+            for k in range(2, n + 1):
+                p0, p1 = p1, ((2 * k - 1) * x * p1 - (k - 1) * p0) / k
+            dp = n * (p0 - x * p1) / (1.0 - x * x)  # P_n'(x) from P_n and P_{n-1}
+            dx = p1 / dp
+            x -= dx
+            if abs(dx) <= 1e-16:
+                break
+        nodes.append(x)
+        weights.append(2.0 / ((1.0 - x * x) * dp * dp))
+    # symmetric about 0 and the weights summing to 2, as numpy's rule is made
+    xs = tuple(0.5 * (nodes[i] - nodes[n - 1 - i]) for i in range(n))
+    ws = [0.5 * (weights[i] + weights[n - 1 - i]) for i in range(n)]
+    total = sum(ws)
+    return xs, tuple(w * 2.0 / total for w in ws)
+
+
 def polytrope_work(cyl: Cylinders, m: float, va: float, ve: float) -> float:
     """``int p dV`` from ``va`` to ``ve`` along ``p = C (V/m)^-gamma`` with the mass ``m`` shut in, J."""
     if ve == va:

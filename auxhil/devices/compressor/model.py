@@ -3,19 +3,28 @@
 from __future__ import annotations
 
 import bisect
+import copy
+import dataclasses
 import math
+import sys
 from collections.abc import Mapping
-from typing import ClassVar, NamedTuple
+from typing import TYPE_CHECKING, Any, ClassVar, Literal, NamedTuple
 
-import numpy as np
-
+from auxhil import diskcache
+from auxhil.devices.compressor import fast, kernel, leakage
 from auxhil.devices.compressor.capacity import enthalpy_rise_j_kg
 from auxhil.devices.compressor.fast import FastMeanKernel, sweep_instant
-from auxhil.devices.compressor.kernel import MAX_SWEEP_RAD, PI, TWO_PI, Cylinders, Sweep, sweep
+from auxhil.devices.compressor.kernel import MAX_SWEEP_RAD, PI, TWO_PI, Cylinders, Sweep, gauss_legendre, sweep
 from auxhil.devices.compressor.leakage import MAX_SUCTION_DROP, build_losses, leak, leak_exact, valve_pressures
 from auxhil.devices.compressor.params import CompressorParams
+from auxhil.lazyimport import lazy
 from auxhil.plant.base import SHAFT_ACCEL, SHAFT_SPEED, DeviceModel, Fidelity, Inputs, Outputs
 from auxhil.signals import RAD_S_TO_RPM, RPM_TO_RAD_S
+
+if TYPE_CHECKING:
+    import numpy as np
+else:  # numpy runs when first used: a replay's or the daemon's start-up uses none (docs/speed.md)
+    np = lazy("numpy")
 
 #: ``tuple.__new__``: builds a NamedTuple state without its generated ``__new__`` (a Python call)
 _new_tuple = tuple.__new__
@@ -39,6 +48,9 @@ class CompressorState(NamedTuple):
     #: integral part of the internal controller, stroke 0..1
     integrator: float
 
+
+#: the torque limit's stored tables' kind in :mod:`auxhil.diskcache`
+TABLE_STORE_KIND = "compressor-torque-table"
 
 #: the compressor's top shaft speed, rpm (thesis 5.2.1): ``mil_max_step_s`` is the step at it, so
 #: ``mil_max_step_s`` times this speed is the largest angle per mil step
@@ -99,14 +111,14 @@ class Compressor(DeviceModel):
         self.v_r = (self.C / self.p_r) ** (1.0 / self.gamma)
         #: technical work per kg along the polytrope from p_l to p_r, J/kg (int v dp)
         self.w_t = _technical_work(self.C, self.gamma, self.p_l, self.p_r)
-        xg, wg = np.polynomial.legendre.leggauss(p.hil_friction_points)
+        xg, wg = gauss_legendre(p.hil_friction_points)
         #: the cylinder bank the kernels step
         self.cylinders = Cylinders(
             n=self.n, phases=self.phases, area_m2=self.area_m2, r=self.r, tan_max=self.tan_max,
             vc=p.clearance_volume_m3, fixed_tdc=p.pivot == "fixed_tdc", gamma=self.gamma, C=self.C,
             p_l=self.p_l, p_r=self.p_r, p_cc=self.p_cc, piston_mass_kg=p.piston_mass_kg,
             friction_coefficient=p.friction_coefficient,
-            quad=tuple(zip((0.5 * (xg + 1.0)).tolist(), (0.5 * wg).tolist())),
+            quad=tuple((0.5 * (x + 1.0), 0.5 * w) for x, w in zip(xg, wg)),
         )
         self._fast = FastMeanKernel(self.cylinders)
         self._hil = fidelity == "hil"
@@ -234,7 +246,23 @@ class Compressor(DeviceModel):
         return np.clip(self.C * (vol / m) ** (-self.gamma), lo, hi)
 
     def _build_torque_table(self) -> None:
-        """Mean torque (gas + friction) over a revolution on a stroke x speed grid, for the torque limit."""
+        """The torque limit's table (:meth:`_torque_table`), stored between processes (:mod:`auxhil.diskcache`).
+
+        Computing it takes numpy (and 21 ms in a profile on a slow host); its key is the parameters and the
+        sources of the code that computes it, so a change of either computes it anew.
+        """
+        key = f"{diskcache.source_hash(sys.modules[__name__], kernel, fast, leakage)}|{self.params!r}"
+        strokes, speeds, rows = diskcache.stored(TABLE_STORE_KIND, key, self._torque_table)
+        self._stroke_grid: list[float] = strokes
+        self._table_speeds: list[float] = speeds
+        self._table_rows: list[list[float]] = rows
+        #: the largest mean torque of the table, Nm: a limit at or above it never bounds the stroke
+        #: (the rows are non-decreasing in stroke, the fast path per frame)
+        self._table_max_nm = max(max(row) for row in rows)
+
+    def _torque_table(self) -> list[Any]:
+        """Mean torque (gas + friction) over a revolution on a stroke x speed grid, for the torque limit:
+        ``[strokes, speeds (rad/s), rows of torque per stroke (Nm), one per speed]``."""
         p = self.params
         strokes = np.linspace(0.0, 1.0, p.torque_table_points)
         speeds = np.linspace(0.0, p.torque_table_max_speed_rpm * RPM_TO_RAD_S, 9)
@@ -250,12 +278,7 @@ class Compressor(DeviceModel):
             # Coulomb friction: the w = 0 row is the limit w -> 0+ (a turning shaft always has it)
             fric = p.friction_coefficient * self.r / np.cos(alpha) * self.n * np.mean(np.abs(q), axis=1)
             table[j] = np.maximum.accumulate(gas + fric)
-        self._stroke_grid: list[float] = strokes.tolist()
-        self._table_speeds: list[float] = speeds.tolist()
-        self._table_rows: list[list[float]] = table.tolist()
-        #: the largest mean torque of the table (full stroke, fastest speed row), Nm: a limit at or above
-        #: it never bounds the stroke (the rows are non-decreasing in stroke, the fast path per frame)
-        self._table_max_nm = float(table.max())
+        return [strokes.tolist(), speeds.tolist(), table.tolist()]
 
     def _table_row(self, shaft_speed: float) -> list[float]:
         """Mean torque over the stroke grid at a shaft speed (linear in speed between table rows)."""
@@ -291,8 +314,8 @@ class Compressor(DeviceModel):
     def running_state(self, stroke: float, shaft_speed: float, engaged: bool = True) -> CompressorState:
         """A state at a stroke share and shaft speed, clutch locked (or open), cylinders at suction pressure."""
         alpha = self.alpha_of_stroke(stroke)
-        vol = self.volumes_m3(0.0, alpha)
-        mass = tuple(float(v) / self.v_l for v in vol)
+        v_off, k = self.cylinders.stroke_volume(math.tan(alpha))
+        mass = tuple((v_off + k * math.cos(-phi)) / self.v_l for phi in self.phases)  # volumes_m3(0, alpha) / v_l
         return CompressorState(0.0, mass, alpha, float(shaft_speed), 1.0 if engaged else 0.0, engaged, 0.0)
 
     # -- the in-cycle kernel -----------------------------------------------
@@ -315,6 +338,15 @@ class Compressor(DeviceModel):
         return sweep_instant(self._bank(), theta, dtheta, mass, alpha, w, wdot)
 
     # -- control -----------------------------------------------------------
+
+    def with_control(self, control: Literal["external", "internal"]) -> Compressor:
+        """This compressor under another stroke control: a copy sharing the tables (only the step reads the
+        control), made at a frame boundary without the torque table's build; its kernel is its own copy
+        (the kernel keeps the valve pressures it was last given)."""
+        model = copy.copy(self)
+        model.params = dataclasses.replace(self.params, control=control)
+        model._fast = copy.copy(self._fast)
+        return model
 
     def _decay(self, h: float) -> float:
         """Share of the way to its command the swash angle goes in ``h`` (exact first order)."""

@@ -18,12 +18,22 @@ from __future__ import annotations
 
 import logging
 import math
+import sys
+from typing import TYPE_CHECKING
 
-import numpy as np
-
+from auxhil import diskcache
 from auxhil.devices.pump.params import PumpParams
+from auxhil.lazyimport import lazy
+
+if TYPE_CHECKING:
+    import numpy as np
+else:  # numpy runs when first used: a replay's or the daemon's start-up uses none (docs/speed.md)
+    np = lazy("numpy")
 
 LOG = logging.getLogger(__name__)
+
+#: the stored friction coefficients' kind in :mod:`auxhil.diskcache`
+FRICTION_STORE_KIND = "pump-friction-coefficient"
 
 
 def displacement_m3_rad(p: PumpParams) -> float:
@@ -89,7 +99,14 @@ def friction_torque_per_w2(p: PumpParams, theta: np.ndarray) -> np.ndarray:
 def mean_friction_coefficient(p: PumpParams, samples: int = 4096) -> float:
     """Cycle-mean friction torque of all vanes over ``w^2``, N m s^2/rad^2.
 
-    ``T_f,mean = K_f w^2``: the mean of (4.47) over one revolution (midpoint rule).
+    ``T_f,mean = K_f w^2``: the mean of (4.47) over one revolution (midpoint rule), stored between
+    processes (:mod:`auxhil.diskcache`, keyed by the parameters and this module's source): building a
+    pump then needs no numpy.
     """
+    key = f"{diskcache.source_hash(sys.modules[__name__])}|{samples}|{p!r}"
+    return diskcache.stored(FRICTION_STORE_KIND, key, lambda: _mean_friction_coefficient(p, samples))
+
+
+def _mean_friction_coefficient(p: PumpParams, samples: int) -> float:
     theta = (np.arange(samples) + 0.5) * (2.0 * math.pi / samples)
     return float(p.vanes * np.mean(friction_torque_per_w2(p, theta)))
