@@ -292,8 +292,10 @@ def test_a_layout_is_kept_across_visits_and_exports_and_imports_as_json(page: Pa
     assert page.errors == []
 
 
-def test_a_screenshot_at_1280x800_is_not_blank(page: Page, daemon: Daemon) -> None:
-    # a bench in use: one input held, one fault active, the plots a few seconds into the cycle
+def test_a_screenshot_at_1280x800_is_not_blank(page: Page, daemon: Daemon, tmp_path: Path) -> None:
+    # a bench in use: one input held, one fault active, the plots a few seconds into the cycle;
+    # AUXHIL_UPDATE_SCREENSHOT=1 writes it over docs/dashboard.png (else the run leaves the tree as it was)
+    shot = SCREENSHOT if os.environ.get("AUXHIL_UPDATE_SCREENSHOT") == "1" else tmp_path / "dashboard.png"
     field = page.page.locator('input[data-override="electrical_load_w"]')
     field.fill("1500")
     field.press("Enter")
@@ -302,12 +304,12 @@ def test_a_screenshot_at_1280x800_is_not_blank(page: Page, daemon: Daemon) -> No
     try:
         sync_api.expect(page.page.locator("[data-clear-fault]")).to_have_count(1)
         page.page.wait_for_timeout(4000)
-        page.page.screenshot(path=str(SCREENSHOT))
+        page.page.screenshot(path=str(shot))
     finally:
         daemon.http.delete("/overrides/electrical_load_w")
         for f in daemon.get("/faults")["active"]:
             daemon.http.delete(f"/faults/{f['id']}")
-    pixels = np.asarray(imread(str(SCREENSHOT)))[..., :3]
+    pixels = np.asarray(imread(str(shot)))[..., :3]
     assert pixels.shape[:2] == (800, 1280)
     # a blank or single-colour page has (almost) no variance; the dashboard has text, plots and a header
     assert float(pixels.std()) > 0.1
