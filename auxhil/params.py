@@ -244,6 +244,19 @@ def _has_default(f: dataclasses.Field[Any]) -> bool:
     return f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING
 
 
+#: dataclass -> (its resolved field types, its init fields by name): a class's shape never changes, and
+#: resolving the string annotations is most of a parameter check (every start-up checks the file twice)
+_SHAPES: dict[type, tuple[dict[str, Any], dict[str, dataclasses.Field[Any]]]] = {}
+
+
+def _shape(cls: type) -> tuple[dict[str, Any], dict[str, dataclasses.Field[Any]]]:
+    shape = _SHAPES.get(cls)
+    if shape is None:
+        fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+        shape = _SHAPES[cls] = (get_type_hints(cls), fields)
+    return shape
+
+
 def build_into(cls: type[T], data: Any, path: str, errors: list[str]) -> T | None:
     """Build dataclass ``cls`` from ``data``, appending every problem to ``errors``.
 
@@ -253,8 +266,7 @@ def build_into(cls: type[T], data: Any, path: str, errors: list[str]) -> T | Non
     if not isinstance(data, Mapping):
         errors.append(f"{where}: expected a mapping, but got {quote(data)}")
         return None
-    hints = get_type_hints(cls)
-    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}  # type: ignore[arg-type]
+    hints, fields = _shape(cls)
     before = len(errors)
     prefix = f"{path}." if path else ""
     for key in data:
