@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 from datetime import datetime
 from itertools import chain
 from pathlib import Path
-from typing import IO, TYPE_CHECKING, Any
+from typing import IO, Any
 
 import can
 from can.io.asc import ASCWriter
@@ -47,16 +47,11 @@ from auxhil.config import Config, config_from_data
 from auxhil.errors import LogError, MissingExtraError
 from auxhil.faults.schedule import ScheduledFault
 from auxhil.faults.session import FaultEvent
-from auxhil.lazyimport import lazy
+from auxhil.lazynumpy import np
 from auxhil.logread import LogSource, log_suffix
 from auxhil.plant.base import Fidelity
 from auxhil.plant.plant import Plant, build_plant
 from auxhil.replayfaults import FaultRun
-
-if TYPE_CHECKING:
-    import numpy as np
-else:  # numpy runs when first used: a replay's or the daemon's start-up uses none (docs/speed.md)
-    np = lazy("numpy")
 
 LOG = logging.getLogger(__name__)
 

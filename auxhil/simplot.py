@@ -16,15 +16,10 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import Any, Protocol
 
 from auxhil.errors import MissingExtraError
-from auxhil.lazyimport import lazy
-
-if TYPE_CHECKING:
-    import numpy as np
-else:  # numpy runs when first used: a replay's or the daemon's start-up uses none (docs/speed.md)
-    np = lazy("numpy")
+from auxhil.lazynumpy import np
 
 #: plot panels: (title, left-axis signals, right-axis signals)
 PANELS: tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...] = (

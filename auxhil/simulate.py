@@ -14,22 +14,17 @@ import math
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Protocol
+from typing import Protocol
 
 from auxhil.errors import ConfigError, ScenarioError
 from auxhil.faults.catalogue import FaultError
 from auxhil.faults.schedule import SchedulePlayer
 from auxhil.faults.session import FaultEvent, FaultSession
-from auxhil.lazyimport import lazy
+from auxhil.lazynumpy import np
 from auxhil.plant.base import Fidelity
 from auxhil.plant.plant import Plant, build_plant
 from auxhil.scenario import PiecewiseLinear, Scenario
 from auxhil.simplot import PANELS, PLOT_BUCKETS, envelope, write_plot  # noqa: F401  (this module's plot names)
-
-if TYPE_CHECKING:
-    import numpy as np
-else:  # numpy runs when first used: a replay's or the daemon's start-up uses none (docs/speed.md)
-    np = lazy("numpy")
 
 LOG = logging.getLogger(__name__)
 

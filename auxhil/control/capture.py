@@ -19,15 +19,10 @@ import io
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Literal
+from typing import Any, Literal
 
 from auxhil.control.errors import ConflictError, MalformedRequestError, NotInstalledError, number, out_of_range, unknown
-from auxhil.lazyimport import lazy
-
-if TYPE_CHECKING:
-    import numpy as np
-else:  # numpy runs when first used: a replay's or the daemon's start-up uses none (docs/speed.md)
-    np = lazy("numpy")
+from auxhil.lazynumpy import np
 
 
 def load_numpy() -> None:

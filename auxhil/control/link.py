@@ -34,18 +34,13 @@ import sys
 import threading
 from collections.abc import Mapping, Sequence
 from concurrent.futures import Future
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from auxhil.control.board import FrameBoard
 from auxhil.control.errors import ControlError
 from auxhil.control.hub import Answer, Hub
-from auxhil.lazyimport import lazy
+from auxhil.lazynumpy import np
 from auxhil.signals import INPUTS
-
-if TYPE_CHECKING:
-    import numpy as np
-else:  # numpy runs when first used: a replay's or the daemon's start-up uses none (docs/speed.md)
-    np = lazy("numpy")
 
 LOG = logging.getLogger(__name__)
 

@@ -29,15 +29,10 @@ import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, ClassVar, Literal
+from typing import Any, ClassVar, Literal
 
 from auxhil.errors import ModelError
-from auxhil.lazyimport import lazy
-
-if TYPE_CHECKING:
-    import numpy as np
-else:  # numpy runs when first used: a replay's or the daemon's start-up uses none (docs/speed.md)
-    np = lazy("numpy")
+from auxhil.lazynumpy import np
 
 Fidelity = Literal["hil", "mil"]
 FIDELITIES: tuple[Fidelity, ...] = ("hil", "mil")

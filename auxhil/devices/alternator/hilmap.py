@@ -51,16 +51,10 @@ import math
 import threading
 import time
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 from auxhil.devices.alternator.machine import MachineParams, SteadyCycle
 from auxhil.devices.alternator.stator import TWO_PI, stator_step
-from auxhil.lazyimport import lazy
-
-if TYPE_CHECKING:
-    import numpy as np
-else:  # numpy runs when first used: a replay's or the daemon's start-up uses none (docs/speed.md)
-    np = lazy("numpy")
+from auxhil.lazynumpy import np
 
 LOG = logging.getLogger(__name__)
 

@@ -42,18 +42,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 from auxhil.devices.alternator.losses import LossParams, iron_loss_w
 from auxhil.devices.alternator.stator import TWO_PI, StatorStep, stator_step
 from auxhil.devices.alternator.thermal import ThermalParams
-from auxhil.lazyimport import lazy
+from auxhil.lazynumpy import np
 from auxhil.params import MAX_ROTOR_INERTIA_KG_M2, Checks
-
-if TYPE_CHECKING:
-    import numpy as np
-else:  # numpy runs when first used: a replay's or the daemon's start-up uses none (docs/speed.md)
-    np = lazy("numpy")
 
 #: physical ranges of the machine's parameters (checked in ``__post_init__``; documented in default.yaml)
 RANGES: dict[str, tuple[float, float]] = {

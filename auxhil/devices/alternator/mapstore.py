@@ -21,6 +21,7 @@ import os
 import tempfile
 from pathlib import Path
 
+from auxhil import diskcache
 from auxhil.devices.alternator import hilmap, stator
 from auxhil.devices.alternator.hilmap import BridgeMap, generate, map_key
 from auxhil.devices.alternator.machine import MachineParams
@@ -29,31 +30,13 @@ LOG = logging.getLogger(__name__)
 
 #: bump to drop every stored map (a change of the file format)
 FORMAT = 1
-_code_hash: list[str] = []
-
-
-def cache_dir() -> Path:
-    """Where maps are stored."""
-    explicit = os.environ.get("AUXHIL_CACHE_DIR")
-    if explicit:
-        return Path(explicit)
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "auxhil"
-
-
-def _code() -> str:
-    if not _code_hash:
-        digest = hashlib.sha256(str(FORMAT).encode())
-        for module in (hilmap, stator):
-            digest.update(Path(str(module.__file__)).read_bytes())
-        _code_hash.append(digest.hexdigest())
-    return _code_hash[0]
 
 
 def store_path(key: tuple[float | int, ...]) -> Path:
     """The file of the map of ``key`` for the current code."""
-    name = hashlib.sha256((_code() + repr(key)).encode()).hexdigest()[:24]
-    return cache_dir() / f"bridge-map-{name}.json"
+    code = f"{FORMAT}|{diskcache.source_hash(hilmap, stator)}"
+    name = hashlib.sha256((code + repr(key)).encode()).hexdigest()[:24]
+    return diskcache.cache_dir() / f"bridge-map-{name}.json"
 
 
 def _load(path: Path, key: tuple[float | int, ...]) -> BridgeMap | None:

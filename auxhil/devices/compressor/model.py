@@ -8,7 +8,7 @@ import dataclasses
 import math
 import sys
 from collections.abc import Mapping
-from typing import TYPE_CHECKING, Any, ClassVar, Literal, NamedTuple
+from typing import Any, ClassVar, Literal, NamedTuple
 
 from auxhil import diskcache
 from auxhil.devices.compressor import fast, kernel, leakage
@@ -17,14 +17,9 @@ from auxhil.devices.compressor.fast import FastMeanKernel, sweep_instant
 from auxhil.devices.compressor.kernel import MAX_SWEEP_RAD, PI, TWO_PI, Cylinders, Sweep, gauss_legendre, sweep
 from auxhil.devices.compressor.leakage import MAX_SUCTION_DROP, build_losses, leak, leak_exact, valve_pressures
 from auxhil.devices.compressor.params import CompressorParams
-from auxhil.lazyimport import lazy
+from auxhil.lazynumpy import np
 from auxhil.plant.base import SHAFT_ACCEL, SHAFT_SPEED, DeviceModel, Fidelity, Inputs, Outputs
 from auxhil.signals import RAD_S_TO_RPM, RPM_TO_RAD_S
-
-if TYPE_CHECKING:
-    import numpy as np
-else:  # numpy runs when first used: a replay's or the daemon's start-up uses none (docs/speed.md)
-    np = lazy("numpy")
 
 #: ``tuple.__new__``: builds a NamedTuple state without its generated ``__new__`` (a Python call)
 _new_tuple = tuple.__new__

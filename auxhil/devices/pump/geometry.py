@@ -19,16 +19,10 @@ from __future__ import annotations
 import logging
 import math
 import sys
-from typing import TYPE_CHECKING
 
 from auxhil import diskcache
 from auxhil.devices.pump.params import PumpParams
-from auxhil.lazyimport import lazy
-
-if TYPE_CHECKING:
-    import numpy as np
-else:  # numpy runs when first used: a replay's or the daemon's start-up uses none (docs/speed.md)
-    np = lazy("numpy")
+from auxhil.lazynumpy import np
 
 LOG = logging.getLogger(__name__)
 

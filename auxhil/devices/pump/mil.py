@@ -45,7 +45,7 @@ from __future__ import annotations
 
 import logging
 import math
-from typing import TYPE_CHECKING, NamedTuple
+from typing import NamedTuple
 
 from auxhil.devices.pump.circuit import CircuitState, valve_lag
 from auxhil.devices.pump.geometry import (
@@ -56,14 +56,9 @@ from auxhil.devices.pump.geometry import (
 from auxhil.devices.pump.hil import PumpBase
 from auxhil.devices.pump.milscalar import ScalarSeals
 from auxhil.devices.pump.params import PumpParams
-from auxhil.lazyimport import lazy
+from auxhil.lazynumpy import np
 from auxhil.plant.base import SHAFT_SPEED, Inputs, Outputs
 from auxhil.signals import M3_S_TO_L_MIN, PA_PER_BAR
-
-if TYPE_CHECKING:
-    import numpy as np
-else:  # numpy runs when first used: a replay's or the daemon's start-up uses none (docs/speed.md)
-    np = lazy("numpy")
 
 LOG = logging.getLogger(__name__)
 
