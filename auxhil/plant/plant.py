@@ -70,6 +70,9 @@ class Plant:
         self.free_shafts: FreeShafts | None = None
         self._build_loop()
         self.defaults = config.inputs.as_dict()
+        #: the defaults with the shaft inputs the step writes per device: a step's inputs are a copy
+        #: of this, so that those writes do not grow the mapping
+        self._u_blank = {**self.defaults, SHAFT_SPEED: 0.0, SHAFT_ACCEL: 0.0}
         self._limits = {name: (sig.minimum, sig.maximum) for name, sig in INPUTS.items()}
         self.counters = PlantCounters()
         names = ["time_s", "engine_speed_rpm", "crank_load_torque_nm"]
@@ -95,6 +98,12 @@ class Plant:
              self.belt.ratios[i], self.belt.inertias[i] * self.belt.ratios[i], d.torque_output, d.step)
             for i, (d, sched) in enumerate(zip(self.devices, self.schedules))
         ]
+        # a step's outputs start as a copy of this full-size mapping (its keys in the order of the
+        # step's writes): the devices' outputs then fill it without the dict growing three times
+        self._out_blank = dict.fromkeys(
+            ["time_s", "engine_speed_rpm", *(name for d in self.devices for name in d.outputs), "crank_load_torque_nm"],
+            0.0,
+        )
 
     # -- faults (at a frame boundary; see auxhil.faults) ----------------------
 
@@ -146,8 +155,8 @@ class Plant:
     # -- inputs ------------------------------------------------------------
 
     def complete_inputs(self, given: Mapping[str, float]) -> dict[str, float]:
-        """Defaults overlaid with ``given``, each clamped and finite (counted)."""
-        u = self.defaults.copy()
+        """Defaults overlaid with ``given``, each clamped and finite (counted); the shaft inputs 0 until set."""
+        u = self._u_blank.copy()
         limits = self._limits
         for name, value in given.items():
             try:
@@ -183,7 +192,9 @@ class Plant:
         w_crank, a_crank = self.belt.crank(self.belt_state, h, u["engine_speed_rpm"])
         if self.free_shafts is not None:
             return self._step_free(u, t, w_crank)
-        out: dict[str, float] = {"time_s": t, "engine_speed_rpm": w_crank * RAD_S_TO_RPM}
+        out = self._out_blank.copy()
+        out["time_s"] = t
+        out["engine_speed_rpm"] = w_crank * RAD_S_TO_RPM
         own_torques: list[float] = []
         crank_load = 0.0
         faulted = self.counters.faulted_now

@@ -51,3 +51,17 @@ def test_a_registered_device_is_built_into_every_later_plant(restore_devices: No
 def test_a_step_that_is_not_positive_is_a_model_error() -> None:
     with pytest.raises(ModelError, match=r"expected a step > 0, but got -0\.001"):
         build_plant(load_config(), "hil", -1e-3)
+
+
+@pytest.mark.parametrize("fidelity", ["hil", "mil"])
+def test_a_step_returns_each_devices_outputs_as_its_step_gave_them(fidelity: Fidelity) -> None:
+    # the step's outputs start as a full-size mapping: each key must be one a device step wrote
+    plant = build_plant(load_config(), fidelity)
+    for k in range(4):
+        out = plant.step({"engine_speed_rpm": 1500.0 + 100.0 * k, "ac_clutch": 1.0, "electrical_load_w": 900.0})
+        assert list(out) == ["time_s", "engine_speed_rpm",
+                             *(name for d in plant.devices for name in d.outputs), "crank_load_torque_nm"]
+        for device, y in zip(plant.devices, plant.held):
+            assert list(y) == list(device.outputs)
+            mine = {name: v for name, v in out.items() if name in y and name != device.torque_output}
+            assert mine == {name: v for name, v in y.items() if name != device.torque_output}

@@ -91,67 +91,94 @@ class _FrameConstants(NamedTuple):
     e_im: float
 
 
-def _compressing(g: _Gas, m: float, ca: float, sa: float, pts: list[_Point]) -> _Share:
-    """A compressing cylinder (at ``cos``, ``sin(psi)`` = ``ca``, ``sa``) that stays short of the top dead centre."""
-    C, ng, omg, polytropic, v_l, v_r, _, p_r, r_rl, _, v_off, k, kcd, ksd = g
-    va = v_off + k * ca
-    vb = v_off + ca * kcd - sa * ksd  # v_off + k cos(psi + dtheta)
-    fric = 0.0
-    vsw = m * v_r  # volume at which the discharge valve opens
-    if vsw >= va * _OPEN_LO:  # open from the start (m on its limit V / v_r): p = p_r all along
-        m2 = vb / v_r
-        hi = va / v_r
-        for _, _, _, al, be, _, qr, _, _ in pts:
-            fric += abs(qr + ca * al + sa * be)
-        return m2, p_r * (vb - va), fric, (m if m < hi else hi) - m2
-    if vsw < va * r_rl:  # less than the suction limit V / v_l: up to it
-        m = va / v_l
-        vsw = m * v_r
-    if vb < vsw:  # the discharge valve opens inside the sweep
-        x = log(vsw / va)
-        m2 = vb / v_r
-        work = p_r * (vb - vsw)
-        disc = m - m2
-    else:
-        x = log(vb / va)
-        m2 = m
-        work = disc = 0.0
-    work += C * (va / m) ** ng * va * (expm1(omg * x) / omg if polytropic else x)
-    for _, kc, ks, al, be, _, qr, qc, qcc in pts:
-        vq = v_off + ca * kc - sa * ks
-        fq = qr if vq <= vsw else qc * (vq / m) ** ng - qcc
-        fric += abs(fq + ca * al + sa * be)
-    return m2, work, fric, disc
+def _sweep_cylinders(
+    g: _Gas, theta: float, dtheta: float, phases: tuple[float, ...], mass: tuple[float, ...], pts: list[_Point]
+) -> tuple[list[float], float, float, float]:
+    """Every cylinder's share of the sweep: (masses after, sum int p dV, weighted sum |Q|, discharged).
 
-
-def _expanding(g: _Gas, m: float, ca: float, sa: float, pts: list[_Point]) -> _Share:
-    """An expanding cylinder that stays short of the bottom dead centre."""
-    C, ng, omg, polytropic, v_l, v_r, p_l, _, _, r_lr, v_off, k, kcd, ksd = g
-    va = v_off + k * ca
-    vb = v_off + ca * kcd - sa * ksd
-    fric = 0.0
-    vsw = m * v_l  # volume at which the suction valve opens
-    if vsw <= va * _OPEN_HI:  # open from the start (m on its limit V / v_l): p = p_l all along
-        for _, _, _, al, be, ql, _, _, _ in pts:
-            fric += abs(ql + ca * al + sa * be)
-        return vb / v_l, p_l * (vb - va), fric, 0.0
-    if vsw > va * r_lr:  # more than the discharge limit V / v_r: down to it
-        m = va / v_r
-        vsw = m * v_l
-    if vb > vsw:  # the suction valve opens inside the sweep
-        x = log(vsw / va)
-        m2 = vb / v_l
-        work = p_l * (vb - vsw)
-    else:
-        x = log(vb / va)
-        m2 = m
-        work = 0.0
-    work += C * (va / m) ** ng * va * (expm1(omg * x) / omg if polytropic else x)
-    for _, kc, ks, al, be, ql, _, qc, qcc in pts:
-        vq = v_off + ca * kc - sa * ks
-        fq = ql if vq >= vsw else qc * (vq / m) ** ng - qcc
-        fric += abs(fq + ca * al + sa * be)
-    return m2, work, fric, 0.0
+    A cylinder that stays short of its dead centre (nearly all of them) is handled here, inline (one
+    call per sweep instead of one per cylinder: the hil plant's step 1.2 % fewer instructions, callgrind,
+    ``benchmarks/instructions.py``); one that passes it inside the sweep by :func:`_through_tdc` or
+    :func:`_through_bdc`.
+    """
+    C, ng, omg, polytropic, v_l, v_r, p_l, p_r, r_rl, r_lr, v_off, k, kcd, ksd = g
+    cross_c = PI - dtheta  # a compressing cylinder past this phase reaches the top dead centre
+    cross_e = TWO_PI - dtheta  # an expanding one past this phase the bottom dead centre
+    new_mass: list[float] = []
+    append = new_mass.append
+    work = fric = discharged = 0.0
+    for phi, m in zip(phases, mass):
+        psi = theta - phi
+        pm = psi % TWO_PI
+        ca = cos(psi)
+        sa = sin(psi)
+        if cross_c < pm < PI:
+            m2, dw, df, dd = _through_tdc(g, m, ca, sa, PI - pm, pts)
+        elif pm > cross_e:  # expanding (cross_e > pi > pm otherwise: dtheta < pi)
+            m2, dw, df, dd = _through_bdc(g, m, ca, sa, PI - (pm - PI), pts)
+        else:
+            va = v_off + k * ca
+            vb = v_off + ca * kcd - sa * ksd  # v_off + k cos(psi + dtheta)
+            df = dd = 0.0  # summed per cylinder, then over the bank
+            if pm < PI:  # compressing, short of the top dead centre
+                vsw = m * v_r  # volume at which the discharge valve opens
+                if vsw >= va * _OPEN_LO:  # open from the start (m on its limit V / v_r): p = p_r all along
+                    hi = va / v_r
+                    m2 = vb / v_r
+                    for _, _, _, al, be, _, qr, _, _ in pts:
+                        df += abs(qr + ca * al + sa * be)
+                    fric += df
+                    work += p_r * (vb - va)
+                    discharged += (m if m < hi else hi) - m2
+                    append(m2)
+                    continue
+                if vsw < va * r_rl:  # less than the suction limit V / v_l: up to it
+                    m = va / v_l
+                    vsw = m * v_r
+                if vb < vsw:  # the discharge valve opens inside the sweep
+                    x = log(vsw / va)
+                    m2 = vb / v_r
+                    dw = p_r * (vb - vsw)
+                    dd = m - m2
+                else:
+                    x = log(vb / va)
+                    m2 = m
+                    dw = 0.0
+                dw += C * (va / m) ** ng * va * (expm1(omg * x) / omg if polytropic else x)
+                for _, kc, ks, al, be, _, qr, qc, qcc in pts:
+                    vq = v_off + ca * kc - sa * ks
+                    fq = qr if vq <= vsw else qc * (vq / m) ** ng - qcc
+                    df += abs(fq + ca * al + sa * be)
+            else:  # expanding, short of the bottom dead centre
+                vsw = m * v_l  # volume at which the suction valve opens
+                if vsw <= va * _OPEN_HI:  # open from the start (m on its limit V / v_l): p = p_l all along
+                    for _, _, _, al, be, ql, _, _, _ in pts:
+                        df += abs(ql + ca * al + sa * be)
+                    fric += df
+                    work += p_l * (vb - va)
+                    append(vb / v_l)
+                    continue
+                if vsw > va * r_lr:  # more than the discharge limit V / v_r: down to it
+                    m = va / v_r
+                    vsw = m * v_l
+                if vb > vsw:  # the suction valve opens inside the sweep
+                    x = log(vsw / va)
+                    m2 = vb / v_l
+                    dw = p_l * (vb - vsw)
+                else:
+                    x = log(vb / va)
+                    m2 = m
+                    dw = 0.0
+                dw += C * (va / m) ** ng * va * (expm1(omg * x) / omg if polytropic else x)
+                for _, kc, ks, al, be, ql, _, qc, qcc in pts:
+                    vq = v_off + ca * kc - sa * ks
+                    fq = ql if vq >= vsw else qc * (vq / m) ** ng - qcc
+                    df += abs(fq + ca * al + sa * be)
+        append(m2)
+        work += dw
+        fric += df
+        discharged += dd
+    return new_mass, work, fric, discharged
 
 
 def _two_stretches(
@@ -333,26 +360,7 @@ class FastMeanKernel:
             fr = 0.0
             pts = []
         g: _Gas = (*self._gas, v_off, k, k * cd, k * sd)
-        cross_c = PI - dtheta  # a compressing cylinder past this phase reaches the top dead centre
-        cross_e = TWO_PI - dtheta  # an expanding one past this phase the bottom dead centre
-        new_mass = []
-        work = fric = discharged = 0.0
-        for phi, m in zip(phases, mass):
-            psi = theta - phi
-            pm = psi % TWO_PI
-            if pm < PI:
-                if pm > cross_c:
-                    m2, dw, df, dd = _through_tdc(g, m, cos(psi), sin(psi), PI - pm, pts)
-                else:
-                    m2, dw, df, dd = _compressing(g, m, cos(psi), sin(psi), pts)
-            elif pm > cross_e:
-                m2, dw, df, dd = _through_bdc(g, m, cos(psi), sin(psi), PI - (pm - PI), pts)
-            else:
-                m2, dw, df, dd = _expanding(g, m, cos(psi), sin(psi), pts)
-            new_mass.append(m2)
-            work += dw
-            fric += df
-            discharged += dd
+        new_mass, work, fric, discharged = _sweep_cylinders(g, theta, dtheta, phases, mass, pts)
         # the inertia torque m_p r^2 tan^2(a) sum(w^2 sin psi cos psi + w' sin^2 psi) averaged in closed form
         mp_rt2 = mp_rt * rt
         if s2:
