@@ -52,6 +52,7 @@ from auxhil.logread import LogSource, log_suffix
 from auxhil.plant.base import Fidelity
 from auxhil.plant.plant import Plant, build_plant
 from auxhil.replayfaults import FaultRun
+from auxhil.simulate import csv_text
 
 LOG = logging.getLogger(__name__)
 
@@ -108,8 +109,7 @@ class _CsvStream:
         self._fh: IO[str] = path.open("w", encoding="utf-8", newline="\n")
         self._fh.write(",".join(columns) + "\n")
         self._rows: list[list[float]] = []
-        #: numpy.savetxt's line for ``fmt="%.9g"``, written without numpy (a replay's start-up uses none)
-        self._line = ",".join(["%.9g"] * len(columns)) + "\n"
+        self._columns = len(columns)
 
     def add(self, row: list[float]) -> None:
         self._rows.append(row)
@@ -118,8 +118,8 @@ class _CsvStream:
 
     def _flush(self) -> None:
         if self._rows:
-            # one % per chunk, as simulate.csv_rows formats numpy's rows
-            self._fh.write((self._line * len(self._rows)) % tuple(map(float, chain.from_iterable(self._rows))))
+            # formatted without numpy: a replay's start-up uses none
+            self._fh.write(csv_text(tuple(map(float, chain.from_iterable(self._rows))), self._columns))
             self._rows.clear()
 
     def close(self) -> None:

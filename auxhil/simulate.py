@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 import logging
 import math
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
@@ -183,13 +183,17 @@ def input_table(inputs: Mapping[str, PiecewiseLinear], times: np.ndarray) -> lis
 _CSV_CHUNK = 2048
 
 
+def csv_text(values: Sequence[float], columns: int) -> str:
+    """Rows of ``columns`` floats (``values`` flat, row after row) as ``np.savetxt(fmt="%.9g", delimiter=",")``
+    writes them, character for character, formatted by one ``%`` instead of one per row (~15 % less time)."""
+    line = ",".join(["%.9g"] * columns) + "\n"
+    return (line * (len(values) // columns)) % tuple(values)
+
+
 def csv_rows(data: np.ndarray) -> Iterator[str]:
-    """The CSV text of ``data``'s rows, a chunk of rows at a time: ``np.savetxt(fmt="%.9g", delimiter=",")``'s
-    text character for character, formatted by one ``%`` per chunk instead of one per row (~15 % less time)."""
-    line = ",".join(["%.9g"] * data.shape[1]) + "\n"
+    """The CSV text of ``data``'s rows (:func:`csv_text`), a chunk of rows at a time."""
     for start in range(0, len(data), _CSV_CHUNK):
-        part = data[start : start + _CSV_CHUNK]
-        yield (line * len(part)) % tuple(part.ravel().tolist())
+        yield csv_text(data[start : start + _CSV_CHUNK].ravel().tolist(), data.shape[1])
 
 
 def write_csv(result: SimResult, path: str | Path) -> Path:

@@ -282,7 +282,9 @@ class Plant:
         free = self.free_shafts
         assert free is not None
         h = self.h
-        out: dict[str, float] = {"time_s": t, "engine_speed_rpm": w_crank * RAD_S_TO_RPM}
+        out = self._out_blank.copy()
+        out["time_s"] = t
+        out["engine_speed_rpm"] = w_crank * RAD_S_TO_RPM
         for i, (device, _, _, sched, _, _, _, torque_name, _) in enumerate(self._loop):
             u[SHAFT_SPEED] = free.speeds[i]
             u[SHAFT_ACCEL] = free.accels[i]
