@@ -9,6 +9,9 @@ collection).  This script counts, per tree, the instructions of
   else): ``replay_bench.py``'s "plant alone";
 * ``replay``: ``replay_log`` of that drive's emulated-ECU log (written by the tree's own ECU emulator and
   codec): ``replay_bench.py``'s "replay", its plant and codec built inside as there;
+* ``frame``: the daemon's frame as ``auxhil bench`` runs it (the built-in ECU's sends on python-can's
+  virtual bus, decoding, the plant, encoding, the loop's bookkeeping), on a simulated clock so that
+  callgrind's slowness makes no frame late, with the warm-up off in both trees;
 * ``startup``: the whole process of ``startup.py``'s ``auxhil replay`` and ``simulate`` jobs (a log of two
   frames, a one-step scenario), after one run without callgrind has filled the stores kept between
   processes (``auxhil run`` is left out: its frames follow the clock, which callgrind slows 50x).
@@ -22,7 +25,8 @@ The trees' processes run two at a time (the counts do not depend on it); under c
 about 50x slower: ``--seconds 4`` (plant) and ``12`` (replay) take about 2 and 7 minutes on 2 cores.
 Needs valgrind (Debian: ``apt-get install valgrind``).
 
-Usage: ``.venv/bin/python benchmarks/instructions.py --old /tmp/speed_old [--jobs plant,replay] [--set K=V]``
+Usage: ``.venv/bin/python benchmarks/instructions.py --old /tmp/speed_old [--jobs plant,replay,frame]
+[--like-for-like] [--set K=V]``
 """
 
 from __future__ import annotations
@@ -48,8 +52,8 @@ from auxhil.scenario import scenario_from_data
 job, seconds, passes = sys.argv[1], float(sys.argv[2]), int(sys.argv[3])
 drive = json.loads(sys.argv[4])
 sets = sys.argv[5:]
+from auxhil.config import parse_override
 if sets:
-    from auxhil.config import parse_override
     sc = scenario_from_data(drive, overrides=dict(parse_override(o) for o in sets))
 else:
     sc = scenario_from_data(drive)
@@ -63,6 +67,21 @@ if job == "plant":
         for u in rows:
             plant.step(u)
     print("STEPS", len(rows))
+elif job == "frame":
+    import os
+    from auxhil.runtime.clock import FakeClock
+    from auxhil.runtime.daemon import Daemon
+    from auxhil.runtime.notify import Notifier
+    from auxhil.config import load_config
+    ov = dict(parse_override(o) for o in sets) if sets else {}
+    ov.update({"bus.interface": "virtual", "bus.channel": f"auxhil-cg-{os.getpid()}"})
+    daemon = Daemon(load_config(None, ov), ecu=sc, clock=FakeClock(), notifier=Notifier({}))
+    daemon.loop.warm = None  # simulated time: nothing to warm (either tree)
+    frames = int(round(seconds / h))
+    daemon.start()
+    daemon.step_frames(frames * passes)
+    daemon.close()
+    print("STEPS", frames)
 else:
     import can
     from auxhil.bus.codec import Codec
@@ -132,9 +151,10 @@ TWO_FRAMES = (
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     add_tree_options(parser)
-    parser.add_argument("--jobs", default="plant,replay", help="comma-separated: plant, replay, startup")
+    parser.add_argument("--jobs", default="plant,replay", help="comma-separated: plant, replay, frame, startup")
     parser.add_argument("--plant-seconds", type=float, default=4.0, help="the drive for plant (default 4 s)")
     parser.add_argument("--replay-seconds", type=float, default=12.0, help="the drive for replay (default 12 s)")
+    parser.add_argument("--frame-seconds", type=float, default=4.0, help="the drive for frame (default 4 s)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     if shutil.which("valgrind") is None:
@@ -142,9 +162,9 @@ def main() -> None:
     both = trees(args)
     jobs = [j for j in args.jobs.split(",") if j]
     for j in jobs:
-        if j not in ("plant", "replay", "startup"):
-            raise SystemExit(f"--jobs: expected plant, replay or startup, but got {j!r}")
-    seconds = {"plant": args.plant_seconds, "replay": args.replay_seconds}
+        if j not in ("plant", "replay", "frame", "startup"):
+            raise SystemExit(f"--jobs: expected plant, replay, frame or startup, but got {j!r}")
+    seconds = {"plant": args.plant_seconds, "replay": args.replay_seconds, "frame": args.frame_seconds}
     stepped = [j for j in jobs if j != "startup"]
     runs = [(label, job, passes) for job in stepped for label in both for passes in (0, 1)]
     starts = [(label, command) for command in ("replay", "simulate") if "startup" in jobs for label in both]

@@ -12,11 +12,14 @@ the new/old ratio.  The figures:
 * ``frame_median_us``, ``frame_hot_median_us``: ``auxhil bench --no-mil``'s
   frame compute median in the real-time loop and back to back.
 
-``--set KEY=VALUE`` applies to the new tree only, ``--old-set`` to the old one: with ``--old`` and
+``--like-for-like`` gives the new tree the old one's work (``treeopts``: the physics, E2E and LIN
+schedule the pre-refactor tree lacks, switched off).  ``--set KEY=VALUE`` applies to the new tree
+only, ``--old-set`` to the old one: with ``--old`` and
 ``--new`` the same tree they give what a feature costs (``--old . --new . --old-set
 compressor.piston_clearance_m=0``: the blow-by's cost).
 
-Usage: ``.venv/bin/python benchmarks/parity.py --old /tmp/speed_old [--runs 5] [--seconds 10] [--set K=V] [--json]``
+Usage: ``.venv/bin/python benchmarks/parity.py --old /tmp/speed_old [--runs 5] [--seconds 10] [--like-for-like]
+[--set K=V] [--json]``
 """
 
 from __future__ import annotations

@@ -24,10 +24,11 @@ Each figure is the median of ``--runs`` runs, the trees interleaved
 
 ``--set KEY=VALUE`` (repeatable) overrides a parameter in this tree's runs,
 ``--old-set`` in the old tree's: the like-for-like comparison with a tree that
-lacks a feature switches the feature off here.
+lacks a feature switches the feature off here; ``--like-for-like`` switches off all that the
+pre-refactor tree lacks (:func:`treeopts.like_for_like`).
 
-Usage: ``.venv/bin/python benchmarks/replay_parts.py [--old /tmp/speed_old] [--runs 5] [--seconds 60] [--set K=V]
-[--json]``
+Usage: ``.venv/bin/python benchmarks/replay_parts.py [--old /tmp/speed_old] [--runs 5] [--seconds 60]
+[--like-for-like] [--set K=V] [--json]``
 """
 
 from __future__ import annotations
@@ -46,6 +47,7 @@ import can
 
 # the same 60 s drive as replay_bench.py (this folder is on sys.path when a benchmark runs as a script)
 from replay_bench import _scenario as drive
+from treeopts import like_for_like
 
 from auxhil.bus.codec import Codec
 from auxhil.config import parse_override
@@ -142,6 +144,8 @@ def main() -> None:
                         help="parameter override for this tree's runs (repeatable)")
     parser.add_argument("--old-set", action="append", default=[], metavar="KEY=VALUE",
                         help="parameter override for the old tree's runs (repeatable)")
+    parser.add_argument("--like-for-like", action="store_true",
+                        help="this tree does the old one's work (treeopts.like_for_like); before the --set overrides")
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--once", type=Path, help=argparse.SUPPRESS)  # one run in this folder, JSON out
     args = parser.parse_args()
@@ -153,7 +157,8 @@ def main() -> None:
         config = scenario_from_data(drive(args.seconds), overrides=overrides).config
         print(json.dumps(measure(recording, config)))
         return
-    trees = [("new", None, args.set)] + ([("old", args.old, args.old_set)] if args.old else [])
+    sets = [*like_for_like(None), *args.set] if args.like_for_like else args.set
+    trees = [("new", None, sets)] + ([("old", args.old, args.old_set)] if args.old else [])
     with tempfile.TemporaryDirectory() as tmp:
         runs: dict[str, list[dict[str, float]]] = {name: [] for name, _, _ in trees}
         for _ in range(args.runs):
