@@ -18,6 +18,8 @@ process (``time.process_time``: the figure that holds on a shared machine):
   lookup, the bookkeeping (goal <= 50 % of replay);
 * ``x_real_time`` = 60 s / replay (goal >= 50 per core).
 
+``--ecu-only`` replays the emulated ECU's log alone instead (``replay_bench.py``'s replay, in parts).
+
 Each figure is the median of ``--runs`` runs, the trees interleaved
 (``--old DIR`` runs this very script again in a subprocess with
 ``PYTHONPATH=DIR``).
@@ -28,7 +30,7 @@ lacks a feature switches the feature off here; ``--like-for-like`` switches off 
 pre-refactor tree lacks (:func:`treeopts.like_for_like`).
 
 Usage: ``.venv/bin/python benchmarks/replay_parts.py [--old /tmp/speed_old] [--runs 5] [--seconds 60]
-[--like-for-like] [--set K=V] [--json]``
+[--like-for-like] [--ecu-only] [--set K=V] [--json]``
 """
 
 from __future__ import annotations
@@ -58,11 +60,12 @@ from auxhil.replay import TICK_SLACK_FRAMES, replay_log
 from auxhil.scenario import scenario_from_data
 
 
-def make_recording(folder: Path, seconds: float, sets: list[str] | None = None) -> tuple[Path, object]:
+def make_recording(folder: Path, seconds: float, sets: list[str] | None = None,
+                   ecu_only: bool = False) -> tuple[Path, object]:
     """The emulated ECU's log, then a replay of it writing ECU + simulator frames: the daemon recording.
 
     ``sets``: the parameter overrides of the runs, the recording's too (``mapping.e2e={}``: a
-    recording without E2E protection).
+    recording without E2E protection).  ``ecu_only``: the ECU's log itself (``replay_bench.py``'s).
     """
     sc = scenario_from_data(drive(seconds), overrides=dict(parse_override(o) for o in sets or ()))
     config = sc.config
@@ -75,6 +78,8 @@ def make_recording(folder: Path, seconds: float, sets: list[str] | None = None) 
         for tick in range(ecu.ticks(h)):
             for _role, msg in ecu.frames_due(tick, h):
                 w.on_message_received(msg)
+    if ecu_only:
+        return ecu_log, config
     recording = folder / "daemon.blf"
     replay_log(ecu_log, config, out=recording)
     return recording, config
@@ -146,13 +151,15 @@ def main() -> None:
                         help="parameter override for the old tree's runs (repeatable)")
     parser.add_argument("--like-for-like", action="store_true",
                         help="this tree does the old one's work (treeopts.like_for_like); before the --set overrides")
+    parser.add_argument("--ecu-only", action="store_true",
+                        help="replay the emulated ECU's log alone (replay_bench.py's) instead of a daemon recording")
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--once", type=Path, help=argparse.SUPPRESS)  # one run in this folder, JSON out
     args = parser.parse_args()
     if args.once is not None:  # the recording of this tree (made by the first run), then one measurement
-        recording = args.once / "daemon.blf"
+        recording = args.once / ("ecu.blf" if args.ecu_only else "daemon.blf")
         if not recording.exists():
-            make_recording(args.once, args.seconds, args.set)
+            make_recording(args.once, args.seconds, args.set, ecu_only=args.ecu_only)
         overrides = dict(parse_override(o) for o in args.set)
         config = scenario_from_data(drive(args.seconds), overrides=overrides).config
         print(json.dumps(measure(recording, config)))
@@ -170,7 +177,8 @@ def main() -> None:
                 folder.mkdir(exist_ok=True)
                 out = subprocess.run(
                     [sys.executable, str(Path(__file__).resolve()), "--once", str(folder),
-                     "--seconds", str(args.seconds), *(f"--set={o}" for o in sets)],
+                     "--seconds", str(args.seconds), *(["--ecu-only"] if args.ecu_only else []),
+                     *(f"--set={o}" for o in sets)],
                     env=env, cwd=tmp, check=True, capture_output=True, text=True,
                 ).stdout
                 runs[name].append(json.loads(out.strip().splitlines()[-1]))
