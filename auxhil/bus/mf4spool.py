@@ -22,6 +22,7 @@ hand, ``python -m can.logconvert NAME.mf4.spool.blf NAME.mf4`` does the same.
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import importlib.util
 import logging
@@ -145,25 +146,37 @@ def _frames(spool: Path) -> Iterator[can.Message]:
 
 
 def write_mf4(frames: Iterable[can.Message], target: Path) -> int:
-    """Write ``frames`` (in time order) to the MF4 file ``target``; returns how many."""
+    """Write ``frames`` (in time order) to the MF4 file ``target``; returns how many.
+
+    A write that fails (a full disk, a file size limit, a spool that cannot be read) leaves no
+    ``target``: a half-written MF4 file is no recording, and the frames are still in the spool.
+    """
     mf4 = _mf4_module()
     it = iter(frames)
     first = next(it, None)
     writer = mf4.MF4Writer(str(target))
+    stopping = False
     try:
-        if first is None:
-            return 0
-        start = float(first.timestamp)
-        writer._mdf.header.start_time = datetime.fromtimestamp(start)  # the measurement starts with its first frame
-        writer._start_time = writer.last_timestamp = start
-        chunks = _Chunks(mf4, writer, start)
-        chunks.add(first)
-        for msg in it:
-            chunks.add(msg)
-        chunks.flush()
-        return chunks.frames
-    finally:
-        writer.stop()
+        frames_written = 0
+        if first is not None:
+            start = float(first.timestamp)
+            writer._mdf.header.start_time = datetime.fromtimestamp(start)  # the measurement starts with its first frame
+            writer._start_time = writer.last_timestamp = start
+            chunks = _Chunks(mf4, writer, start)
+            chunks.add(first)
+            for msg in it:
+                chunks.add(msg)
+            chunks.flush()
+            frames_written = chunks.frames
+        stopping = True
+        writer.stop()  # asammdf writes the file here
+    except BaseException:
+        if not stopping:
+            with contextlib.suppress(Exception):
+                writer.stop()
+        target.unlink(missing_ok=True)
+        raise
+    return frames_written
 
 
 def convert(spool: Path, target: Path) -> int:

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import errno
 import subprocess
+import sys
 from pathlib import Path
 
 import can
@@ -108,3 +110,44 @@ def test_kill_9_while_recording_mf4_loses_about_a_second_and_the_next_start_reco
     assert n == len(frames)
     assert len(list(can.LogReader(str(target)))) > 0  # and the new recording is complete
     assert not spool.exists()
+
+
+def test_a_conversion_whose_frames_fail_midway_leaves_no_mf4_file(tmp_path: Path) -> None:
+    target = tmp_path / "cut.mf4"
+
+    def frames() -> object:
+        yield from _mixed(500)
+        raise OSError(5, "Input/output error")  # the spool cannot be read further
+
+    with pytest.raises(OSError, match="Input/output error"):
+        mf4spool.write_mf4(frames(), target)  # type: ignore[arg-type]
+    assert not target.exists()
+
+
+#: writes 3000 frames with write_mf4 under a file size limit of argv[2] bytes (SIGXFSZ ignored: EFBIG)
+_LIMITED_WRITE = r"""
+import resource, signal, sys
+from pathlib import Path
+import can
+from auxhil.bus import mf4spool
+target, limit = Path(sys.argv[1]), int(sys.argv[2])
+signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+frames = (can.Message(timestamp=1.7e9 + 0.001 * k, arbitration_id=0x100 + k % 7, data=bytes([k % 256] * 8))
+          for k in range(3000))
+try:
+    mf4spool.write_mf4(frames, target)
+except OSError as err:
+    print("failed", err.errno)
+else:
+    print("written")
+"""
+
+
+def test_a_conversion_that_overruns_the_disk_leaves_no_half_written_mf4_file(tmp_path: Path) -> None:
+    target = tmp_path / "full.mf4"
+    proc = subprocess.run([sys.executable, "-c", _LIMITED_WRITE, str(target), "4000"],
+                          capture_output=True, text=True, timeout=120, check=False)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["failed", str(errno.EFBIG)]  # 3000 frames do not fit in 4000 bytes
+    assert not target.exists()
