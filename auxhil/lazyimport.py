@@ -1,13 +1,16 @@
 """Modules bound at import, executed when first used: what a start-up that does not use them does not pay for.
 
-:func:`lazy` is the standard library's recipe (:class:`importlib.util.LazyLoader`): the module object is
-made and put in ``sys.modules`` at once, its code runs on the first attribute looked up on it.  It is for
-third-party libraries that only some paths of a command use, imported at module level as::
+:func:`lazy` is the standard library's recipe (:class:`importlib.util.LazyLoader`) with a lock: the module
+object is made and put in ``sys.modules`` at once, its code runs in it on the first attribute looked up that
+it lacks.  (Python 3.11's LazyLoader has no lock: a second thread could see the module half executed and
+get an AttributeError.)  It is for third-party libraries that only some paths of a command use, imported at
+module level as::
 
     ldfparser = lazy("ldfparser")  # executed when an LDF is parsed, not at start-up
 
-A module already imported is given back as it is.  ``from X import name`` of a lazy module executes it
-(the name is looked up), so a module bound lazily is used through its attribute (``ldfparser.parse_...``).
+Until then ``import name`` elsewhere gives the same object unexecuted; ``from name import x`` looks ``x`` up,
+and importing a submodule looks ``__path__`` up, so both execute it first.  Its ``__spec__`` is read without
+executing it (``find_spec``, :func:`origin`).  A module already imported is given back as it is.
 """
 
 from __future__ import annotations
@@ -16,8 +19,46 @@ import importlib.util
 import sys
 import threading
 from types import ModuleType
+from typing import Any
 
-_lock = threading.Lock()
+_lock = threading.RLock()
+#: the names of the modules being executed now (by the thread holding :data:`_lock`)
+_running: set[str] = set()
+
+
+#: what is looked up on a module bound by :func:`lazy` without executing it: its spec (``find_spec``,
+#: :func:`origin`) and what executing it reads
+_QUIET = frozenset({"__spec__", "__name__", "__dict__", "__class__"})
+
+
+class Unexecuted(ModuleType):
+    """A module bound by :func:`lazy` whose code has not run yet: any other attribute looked up runs it."""
+
+    def __getattribute__(self, attr: str) -> Any:
+        if attr not in _QUIET:
+            _execute(self)
+        return ModuleType.__getattribute__(self, attr)
+
+
+def _execute(module: ModuleType) -> None:
+    """Run ``module``'s code in it, once; other threads wait for it to finish."""
+    name = module.__name__
+    with _lock:
+        if type(module) is not Unexecuted or name in _running:  # done, or its own imports look it up
+            return
+        spec = module.__spec__
+        assert spec is not None and spec.loader is not None
+        before = dict(module.__dict__)
+        _running.add(name)
+        try:
+            spec.loader.exec_module(module)
+        except BaseException:
+            module.__dict__.clear()  # unexecuted again: the next use runs it again (and fails again)
+            module.__dict__.update(before)
+            raise
+        finally:
+            _running.discard(name)
+        object.__setattr__(module, "__class__", ModuleType)  # executed: looked up as any module from now on
 
 
 def lazy(name: str) -> ModuleType:
@@ -32,14 +73,18 @@ def lazy(name: str) -> ModuleType:
         if module is not None:
             return module
         spec = importlib.util.find_spec(name)
-        if spec is None or spec.loader is None:
+        if spec is None or spec.loader is None or not hasattr(spec.loader, "exec_module"):
             raise ModuleNotFoundError(f"No module named {name!r}", name=name)
-        loader = importlib.util.LazyLoader(spec.loader)
-        spec.loader = loader
         module = importlib.util.module_from_spec(spec)
+        module.__class__ = Unexecuted
         sys.modules[name] = module
-        loader.exec_module(module)
         return module
+
+
+def executed(name: str) -> bool:
+    """Whether the module ``name`` is imported and its code has run (one bound by :func:`lazy` and unused has not)."""
+    module = sys.modules.get(name)
+    return module is not None and type(module) is not Unexecuted
 
 
 def origin(name: str) -> str:

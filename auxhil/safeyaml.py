@@ -13,7 +13,7 @@ when
 * its nodes, every alias expanded, number more than :data:`MAX_NODES`.
 
 The checks run while the document is composed (before any Python object is
-built), in :class:`LimitedLoader`, a :class:`yaml.SafeLoader`: nothing but
+built), in the loader :func:`limited_loader` makes, a :class:`yaml.SafeLoader`: nothing but
 plain data is ever constructed.  :func:`quote` gives the short, bounded
 ``repr`` of a value that error messages use.
 
@@ -27,18 +27,25 @@ data of a file read again is that of its first read.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import re
 import reprlib
 from pathlib import Path
-from typing import Any
-
-import yaml
-from yaml.nodes import MappingNode, Node, SequenceNode
+from typing import TYPE_CHECKING, Any
 
 from auxhil import diskcache
 from auxhil.errors import ConfigError
+from auxhil.lazyimport import lazy, origin
+
+if TYPE_CHECKING:
+    import yaml
+    from yaml.nodes import Node
+else:
+    # executed on the first document parsed: a start-up whose files all come from the store
+    # (``load_file``) does not pay PyYAML's import (~40 ms on a slow host, its scanner's regexes)
+    yaml = lazy("yaml")
 
 #: largest file read, bytes (the shipped parameter file is ~20 KB, a long scenario a few MB)
 MAX_BYTES = 16 * 1024 * 1024
@@ -58,7 +65,7 @@ CACHE_MAX_BYTES = 4 * 1024 * 1024
 _DATA_KIND = "yaml-data"
 _LOADER = (
     f"{hashlib.sha256(Path(__file__).read_bytes()).hexdigest()[:16]}|"
-    f"{yaml.__version__}@{os.stat(yaml.__file__).st_mtime_ns}"
+    f"{origin('yaml')}@{os.stat(origin('yaml')).st_mtime_ns}"
 )
 
 #: longest quoted value in an error message, characters
@@ -83,37 +90,42 @@ class YamlLimitError(ConfigError):
     """A document broke one of the limits (re-raised naming the source by :func:`load_text`)."""
 
 
-class LimitedLoader(yaml.SafeLoader):
-    """A :class:`yaml.SafeLoader` that counts depth and aliases while it composes."""
+@functools.cache
+def limited_loader() -> type[yaml.SafeLoader]:
+    """``LimitedLoader``: a :class:`yaml.SafeLoader` that counts depth and aliases while it composes.
 
-    def __init__(self, stream: str) -> None:
-        super().__init__(stream)
-        self._depth = 0
-        self._aliases = 0
+    Made on first use (PyYAML is executed then, not when this module is imported).
+    """
 
-    def compose_node(self, parent: Node | None, index: int) -> Node | None:
-        if self.check_event(yaml.AliasEvent):
-            self._aliases += 1
-            if self._aliases > MAX_ALIASES:
-                raise YamlLimitError([f"expected at most {MAX_ALIASES} aliases, but got more"])
-            return super().compose_node(parent, index)
-        self._depth += 1
-        if self._depth > MAX_DEPTH:
-            raise YamlLimitError([f"expected collections nested at most {MAX_DEPTH} deep, but got deeper"])
-        try:
-            return super().compose_node(parent, index)
-        finally:
-            self._depth -= 1
+    class LimitedLoader(yaml.SafeLoader):
+        def __init__(self, stream: str) -> None:
+            super().__init__(stream)
+            self._depth = 0
+            self._aliases = 0
 
+        def compose_node(self, parent: Node | None, index: int) -> Node | None:
+            if self.check_event(yaml.AliasEvent):
+                self._aliases += 1
+                if self._aliases > MAX_ALIASES:
+                    raise YamlLimitError([f"expected at most {MAX_ALIASES} aliases, but got more"])
+                return super().compose_node(parent, index)
+            self._depth += 1
+            if self._depth > MAX_DEPTH:
+                raise YamlLimitError([f"expected collections nested at most {MAX_DEPTH} deep, but got deeper"])
+            try:
+                return super().compose_node(parent, index)
+            finally:
+                self._depth -= 1
 
+    # YAML 1.1 (PyYAML) reads 1e-3, 1E6 and 1.0e308 as strings: a float needs a dot and a signed exponent
+    # there. Parameter files and --set values write numbers as YAML 1.2 and JSON do, so those are floats too.
+    LimitedLoader.add_implicit_resolver(
+        "tag:yaml.org,2002:float",
+        re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+        list("-+0123456789."),
+    )
+    return LimitedLoader
 
-# YAML 1.1 (PyYAML) reads 1e-3, 1E6 and 1.0e308 as strings: a float needs a dot and a signed exponent
-# there. Parameter files and --set values write numbers as YAML 1.2 and JSON do, so those are floats too.
-LimitedLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
-    list("-+0123456789."),
-)
 
 def expanded_nodes(root: Node, limit: int = MAX_NODES) -> int:
     """Nodes under ``root`` with every alias expanded (stops counting above ``limit``)."""
@@ -127,9 +139,9 @@ def expanded_nodes(root: Node, limit: int = MAX_NODES) -> int:
         if key in sizes:
             continue
         children: list[Node] = []
-        if isinstance(node, SequenceNode):
+        if isinstance(node, yaml.SequenceNode):
             children = list(node.value)
-        elif isinstance(node, MappingNode):
+        elif isinstance(node, yaml.MappingNode):
             children = [n for pair in node.value for n in pair]
         if not done:
             if key in opened:  # reached again from below itself: the alias refers to its own ancestor
@@ -153,7 +165,7 @@ def load_text(text: str, source: str) -> Any:
     """Parse one YAML document within the limits; a problem is one ConfigError naming ``source``."""
     if len(text) > MAX_BYTES:
         raise ConfigError([f"{source}: expected at most {MAX_BYTES} characters of YAML, but got {len(text)}"])
-    loader = LimitedLoader(text)
+    loader = limited_loader()(text)
     try:
         root = loader.get_single_node()
         if root is None:

@@ -13,8 +13,9 @@ collection).  This script counts, per tree, the instructions of
   virtual bus, decoding, the plant, encoding, the loop's bookkeeping), on a simulated clock so that
   callgrind's slowness makes no frame late, with the warm-up off in both trees;
 * ``startup``: the whole process of ``startup.py``'s ``auxhil replay`` and ``simulate`` jobs (a log of two
-  frames, a one-step scenario), after one run without callgrind has filled the stores kept between
-  processes (``auxhil run`` is left out: its frames follow the clock, which callgrind slows 50x).
+  frames, a one-step scenario) and of ``auxhil run --duration 0.0016`` (the daemon's start-up, one frame
+  and its stop: its frames follow the clock, which callgrind slows 50x, so it runs one), after one run
+  without callgrind has filled the stores kept between processes.
 
 Each job runs twice under callgrind, once without the measured part (imports, build, log written) and
 once with it; the difference, divided by the steps, is the figure.  Instructions are not seconds (a
@@ -125,15 +126,18 @@ def _collected(proc: subprocess.CompletedProcess[str]) -> int:
 
 
 def count_startup(tree: str | None, command: str) -> int:
-    """Instructions of one whole ``auxhil replay`` or ``simulate`` process of startup.py's job."""
+    """Instructions of one whole ``auxhil replay``, ``simulate`` or ``run`` (one frame) process."""
     env = tree_env(tree, bytecode=True)
     with tempfile.TemporaryDirectory() as tmp:
         scenario = Path(tmp) / "one.yaml"
         scenario.write_text("duration_s: 0.0016\ninputs:\n  engine_speed_rpm: 800\n", encoding="utf-8")
         log = Path(tmp) / "two.blf"
         subprocess.run([sys.executable, "-c", TWO_FRAMES, str(log)], env=env, check=True)
-        argv = (["replay", str(log), "--csv", str(Path(tmp) / "rep")] if command == "replay"
-                else ["simulate", str(scenario), "--out", str(Path(tmp) / "sim"), "--no-plot"])
+        argv = {
+            "replay": ["replay", str(log), "--csv", str(Path(tmp) / "rep")],
+            "simulate": ["simulate", str(scenario), "--out", str(Path(tmp) / "sim"), "--no-plot"],
+            "run": ["run", "--duration", "0.0016", "--quiet", "-c", f"instructions-{Path(tmp).name}"],
+        }[command]
         cmd = [sys.executable, "-m", "auxhil", *argv]
         subprocess.run(cmd, env=env, cwd=tmp, check=True, capture_output=True)  # fills the stores
         return _collected(_callgrind(cmd, env, tmp, f"{command} in {tree or 'this tree'}"))
@@ -167,13 +171,13 @@ def main() -> None:
     seconds = {"plant": args.plant_seconds, "replay": args.replay_seconds, "frame": args.frame_seconds}
     stepped = [j for j in jobs if j != "startup"]
     runs = [(label, job, passes) for job in stepped for label in both for passes in (0, 1)]
-    starts = [(label, command) for command in ("replay", "simulate") if "startup" in jobs for label in both]
+    starts = [(label, command) for command in ("replay", "simulate", "run") if "startup" in jobs for label in both]
     with ThreadPoolExecutor(max_workers=2) as pool:
         counted = dict(zip(runs, pool.map(
             lambda r: count(both[r[0]][0], r[1], seconds[r[1]], r[2], both[r[0]][1]), runs)))
         started = dict(zip(starts, pool.map(lambda r: count_startup(both[r[0]][0], r[1]), starts)))
     result: dict[str, dict[str, float]] = {}
-    for command in ("replay", "simulate"):
+    for command in ("replay", "simulate", "run"):
         if (("old", command)) in started:
             fig = {label: float(started[(label, command)]) for label in both}
             fig["new_over_old"] = fig["new"] / fig["old"]

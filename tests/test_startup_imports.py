@@ -26,7 +26,7 @@ WRAPPER = textwrap.dedent("""
         code = end.code
     finally:
         ran = sorted({m.split(".")[0] for m, v in list(sys.modules.items())
-                      if v is not None and type(v).__name__ != "_LazyModule"})
+                      if v is not None and type(v).__name__ != "Unexecuted"})
         sys.stderr.write("IMPORTED=" + ",".join(ran) + "\\n")
     sys.exit(code)
 """)
@@ -68,13 +68,14 @@ def test_a_start_up_imports_only_what_the_command_uses(command: str, jobs: dict[
     _imported(jobs[command], tmp_path, cache)  # fills the store
     imported = _imported(jobs[command], tmp_path, cache)
     assert imported & NEVER == set()
-    assert {"auxhil", "yaml"} <= imported  # the walk sees the modules
-    if command == "simulate":  # no bus; its table of rows is numpy's
+    assert {"auxhil", "logging"} <= imported  # the walk sees the modules
+    if command == "simulate":  # no bus; its table of rows is numpy's; its 50-byte scenario is parsed, not stored
         assert imported & {"can", "cantools", "multiprocessing"} == set()
-        assert "numpy" in imported
+        assert {"numpy", "yaml"} <= imported
     else:  # the plant's tables are stored, its states plain floats, the replay's CSV written by hand
         assert "can" in imported
         assert "numpy" not in imported
+        assert "yaml" not in imported  # the parameter file's (and the ECU's scenario's) data are stored
 
 
 BUILD = textwrap.dedent("""
@@ -103,4 +104,4 @@ def test_a_plant_a_reload_built_and_computed_takes_no_numpy_in_the_daemon(tmp_pa
     built = subprocess.run([sys.executable, "-c", BUILD], capture_output=True, env=env, timeout=120, check=True)
     loaded = subprocess.run([sys.executable, "-c", LOAD], input=built.stdout, capture_output=True, env=env,
                             timeout=120, check=True)
-    assert loaded.stdout.decode() == "_LazyModule"  # bound, never executed
+    assert loaded.stdout.decode() == "Unexecuted"  # bound, never executed

@@ -39,7 +39,27 @@ SUBCOMMANDS: tuple[str, ...] = (
 )
 
 
-def build_parser() -> argparse.ArgumentParser:
+#: the options before a subcommand that take no value (a subcommand is looked for after them)
+_GLOBAL_FLAGS = frozenset({"--debug", "-v", "--verbose", "-vv", "-vvv"})
+
+
+def chosen_subcommand(argv: Sequence[str]) -> str | None:
+    """The module of the subcommand ``argv`` names (after the global flags), or None.
+
+    ``main`` then builds that subcommand's parser alone: the others' modules (and what they import,
+    e.g. the FMU exporter) are not a start-up's cost.  Without one (``--help``, a misspelt name) the
+    whole parser is built, which lists them all.
+    """
+    for arg in argv:
+        if arg in _GLOBAL_FLAGS:
+            continue
+        module = arg.replace("-", "_")
+        return module if module in SUBCOMMANDS else None
+    return None
+
+
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The ``auxhil`` parser: every subcommand, or ``only`` that one (a module of :data:`SUBCOMMANDS`)."""
     parser = argparse.ArgumentParser(
         prog="auxhil",
         description="HiL simulator of an engine's belt-driven auxiliary devices.",
@@ -51,7 +71,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     subparsers = parser.add_subparsers(title="subcommands", dest="command", metavar="COMMAND")
     subparsers.required = True
-    for name in SUBCOMMANDS:
+    for name in (only,) if only else SUBCOMMANDS:
         module = importlib.import_module(f"auxhil.cli.{name}")
         module.add_subparser(subparsers)
     for sub in subparsers.choices.values():  # -v and --debug after the subcommand too
@@ -69,7 +89,7 @@ def _configure_logging(verbose: int, debug: bool) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
+    parser = build_parser(chosen_subcommand(sys.argv[1:] if argv is None else argv))
     args = parser.parse_args(argv)
     _configure_logging(args.verbose, args.debug)
     try:

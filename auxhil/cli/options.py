@@ -16,8 +16,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from auxhil import safeyaml
 from auxhil.config import parse_override
 from auxhil.errors import ConfigError
 
@@ -79,9 +78,9 @@ def _bus_kwargs(items: list[str]) -> dict[str, Any]:
                             f"but got {item!r}")
             continue
         try:
-            out[key.strip()] = yaml.safe_load(value)
-        except yaml.YAMLError as err:
-            problems.append(f"--bus-kwargs {item}: expected a YAML value, but got {value!r} ({err})")
+            out[key.strip()] = safeyaml.load_text(value, f"--bus-kwargs {item}")
+        except ConfigError as err:
+            problems.extend(err.problems)
     if problems:
         raise ConfigError(problems)
     return out

@@ -9,7 +9,8 @@ from pathlib import Path
 import can.io.mf4
 import pytest
 
-from auxhil.cli import build_parser, main
+from auxhil import lazymf4
+from auxhil.cli import build_parser, chosen_subcommand, main
 from auxhil.cli.bench import format_table
 from auxhil.cli.options import load_with_options, overrides_of
 from auxhil.config import load_config
@@ -100,7 +101,9 @@ def test_bench_prints_a_table_never_a_repr() -> None:
 
 def test_a_missing_extra_is_one_line(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                      capsys: pytest.CaptureFixture[str], shared_reference: Path) -> None:
-    # python-can's MF4 writer as it is without asammdf (the test environment has it installed)
+    # python-can's MF4 writer as it is without asammdf (the test environment has it installed); its
+    # module executed with asammdf first, as by an earlier MF4 file, else that would undo the patch
+    lazymf4.load_real()
     monkeypatch.setattr(can.io.mf4, "asammdf", None)
     log = shared_reference / "can-logs" / "test_CanMessage.asc"
     assert main(["replay", str(log), "--out", str(tmp_path / "o.mf4")]) == 1
@@ -112,3 +115,19 @@ def test_scenarios_lists_the_shipped_ones(capsys: pytest.CaptureFixture[str]) ->
     assert main(["scenarios"]) == 0
     out = capsys.readouterr().out
     assert "shipped scenarios in " in out and "drive_cycle.yaml" in out and "fig6_4_pump.yaml" in out
+
+
+def test_a_named_subcommand_builds_its_parser_alone() -> None:
+    assert chosen_subcommand(["-v", "--debug", "refrigerant-fit", "--points", "3"]) == "refrigerant_fit"
+    assert chosen_subcommand(["run", "--help"]) == "run"
+    for argv in ([], ["--help"], ["--version"], ["rnu"], ["-v"]):
+        assert chosen_subcommand(argv) is None  # the whole parser: it lists every subcommand
+    alone = build_parser("replay")
+    assert alone.parse_args(["replay", "x.asc", "-v"]).verbose == 1
+    with pytest.raises(SystemExit):
+        alone.parse_args(["check"])
+    probe = ("import runpy, sys\nsys.argv = ['auxhil', 'check', '--help']\n"
+             "try:\n    runpy.run_module('auxhil', run_name='__main__')\nexcept SystemExit:\n    pass\n"
+             "sys.stderr.write(','.join(sorted(m for m in sys.modules if m.startswith('auxhil.cli.'))))\n")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=60, check=True)
+    assert out.stderr.strip() == "auxhil.cli.check,auxhil.cli.options"  # not the FMU exporter's, nor the others
