@@ -1,16 +1,17 @@
 """Modules bound at import, executed when first used: what a start-up that does not use them does not pay for.
 
 :func:`lazy` is the standard library's recipe (:class:`importlib.util.LazyLoader`) with a lock: the module
-object is made and put in ``sys.modules`` at once, its code runs in it on the first attribute looked up that
-it lacks.  (Python 3.11's LazyLoader has no lock: a second thread could see the module half executed and
-get an AttributeError.)  It is for third-party libraries that only some paths of a command use, imported at
+object is made and put in ``sys.modules`` at once, its code runs in it on the first attribute looked up (all
+but its ``__spec__``, ``__name__`` and ``__dict__``); another thread looking one up meanwhile waits for it.
+(Python 3.11's LazyLoader has no lock: a second thread could see the module half executed and get an
+AttributeError.)  It is for third-party libraries that only some paths of a command use, imported at
 module level as::
 
     ldfparser = lazy("ldfparser")  # executed when an LDF is parsed, not at start-up
 
 Until then ``import name`` elsewhere gives the same object unexecuted; ``from name import x`` looks ``x`` up,
-and importing a submodule looks ``__path__`` up, so both execute it first.  Its ``__spec__`` is read without
-executing it (``find_spec``, :func:`origin`).  A module already imported is given back as it is.
+and importing a submodule looks ``__path__`` up, so both execute it first; ``find_spec`` and :func:`origin`
+read its ``__spec__`` and do not.  A module already imported is given back as it is.
 """
 
 from __future__ import annotations

@@ -82,3 +82,26 @@ def test_a_missing_or_dotted_module_is_refused_at_once() -> None:
     with pytest.raises(ValueError, match="expected a top-level module name"):
         lazy("os.path")
     assert origin("auxhil_no_such_module") == ""
+
+
+def test_importing_a_submodule_executes_its_package_first(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """As a package imported normally: the submodule's ``from pkg import X`` finds the package whole."""
+    pkg = tmp_path / "auxhil_lazy_pkg"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("import sys\nsys.auxhil_lazy_runs.append(__name__)\nANSWER = 42\n",
+                                     encoding="utf-8")
+    (pkg / "sub.py").write_text(
+        "import sys\nfrom auxhil_lazy_pkg import ANSWER\nsys.auxhil_lazy_runs.append(__name__)\n", encoding="utf-8"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(sys, "auxhil_lazy_runs", [], raising=False)
+    try:
+        lazy("auxhil_lazy_pkg")
+        assert sys.auxhil_lazy_runs == []  # type: ignore[attr-defined]
+        import auxhil_lazy_pkg.sub  # type: ignore[import-not-found]  # noqa: PLC0415 - the import under test
+
+        assert sys.auxhil_lazy_runs == ["auxhil_lazy_pkg", "auxhil_lazy_pkg.sub"]  # type: ignore[attr-defined]
+        assert auxhil_lazy_pkg.sub.ANSWER == 42 and executed("auxhil_lazy_pkg")
+    finally:
+        for name in ("auxhil_lazy_pkg.sub", "auxhil_lazy_pkg"):
+            sys.modules.pop(name, None)
