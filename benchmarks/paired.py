@@ -36,20 +36,15 @@ import time
 from pathlib import Path
 from typing import IO, Any
 
-import can
-
 # this folder is on sys.path when a benchmark runs as a script; a worker has its tree's auxhil first
 from replay_bench import _scenario
+from replay_parts import make_recording
 from treeopts import add_tree_options, tree_env, trees
 
-from auxhil.bus.codec import Codec
 from auxhil.config import parse_override
-from auxhil.ecu import EcuEmulator
 from auxhil.plant.plant import build_plant
 from auxhil.replay import replay_log
 from auxhil.scenario import scenario_from_data
-
-HERE = Path(__file__).resolve().parent
 
 
 def _worker(seconds: float, sets: list[str]) -> None:
@@ -59,12 +54,7 @@ def _worker(seconds: float, sets: list[str]) -> None:
     h = config.runtime.frame_s
     series = list(sc.inputs.items())
     with tempfile.TemporaryDirectory() as tmp:
-        log = Path(tmp) / "ecu.blf"
-        ecu = EcuEmulator(sc, Codec.from_config(config, build_plant(config).output_names))
-        with can.Logger(str(log)) as w:
-            for tick in range(ecu.ticks(h)):
-                for _role, msg in ecu.frames_due(tick, h):
-                    w.on_message_received(msg)
+        log, _ = make_recording(Path(tmp), seconds, sets, ecu_only=True)
         steps = replay_log(log, config).steps
         print(json.dumps({"ready": steps}), flush=True)
         for line in sys.stdin:
@@ -91,9 +81,7 @@ class _Tree:
         cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", "--seconds", str(seconds),
                *[f"--set={o}" for o in sets]]
         self._tmp = tempfile.TemporaryDirectory()
-        env = tree_env(path)
-        env["PYTHONPATH"] = ":".join(p for p in (path, str(HERE)) if p)
-        self._proc = subprocess.Popen(cmd, env=env, cwd=self._tmp.name, text=True,
+        self._proc = subprocess.Popen(cmd, env=tree_env(path), cwd=self._tmp.name, text=True,
                                       stdin=subprocess.PIPE, stdout=subprocess.PIPE)
         self._read()
 
