@@ -34,6 +34,21 @@ class Signal:
         return value
 
 
+class InRangeInputs(dict[str, float]):
+    """Plant inputs already checked where they were made: each a float within its range in :data:`INPUTS`.
+
+    Not NaN, and infinite only where the range is unbounded (``ac_torque_limit_nm``: no limit).
+
+    The bus decoder hands its inputs over as one, having scaled, clamped (to the intersection of the
+    signal's range and the physical one) and counted every received value where the frame arrived;
+    the plant then takes them without checking them again (a replay step's input guard was about 7 %
+    of the step).  Whoever changes a value makes a plain ``dict`` of them first (the control plane's
+    overrides do), and the plant checks that as any other mapping.
+    """
+
+    __slots__ = ()
+
+
 _INF = math.inf
 
 #: plant inputs, in their documented order

@@ -37,6 +37,7 @@ from auxhil.bus.e2e import Checker
 from auxhil.bus.e2ewire import E2EMonitor
 from auxhil.bus.ldfmap import rx_layout
 from auxhil.bus.resolve import InputSpec, RxSpec
+from auxhil.signals import InRangeInputs
 
 LOG = logging.getLogger(__name__)
 
@@ -338,7 +339,7 @@ class Decoder:
 
     # -- inputs --
 
-    def inputs(self, now_s: float) -> dict[str, float]:
+    def inputs(self, now_s: float) -> InRangeInputs:
         """The newest value of every input at ``now_s``, timeouts applied.
 
         Recomputed only when a frame was accepted since the last call or a
@@ -349,14 +350,14 @@ class Decoder:
         self.now_s = now_s
         if self._dirty or not (self._valid_from <= now_s <= self._valid_until):
             self._recompute(now_s)
-        out = dict(self._cache)
+        out = InRangeInputs(self._cache)  # every value scaled, clamped and finite (_store)
         if now_s >= self._next_summary:
             self._log_counters(now_s)
         lin = self._lin_rx
         if lin is not None:
             since = lin.fresh_s if lin.fresh_s is not None else self._t0
             age = now_s - since
-            out[LIN_AGE_INPUT] = age if age > 0.0 else 0.0
+            out[LIN_AGE_INPUT] = float(age) if age > 0.0 else 0.0  # a float even for integer times
         return out
 
     def _recompute(self, now_s: float) -> None:

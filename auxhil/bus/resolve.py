@@ -434,7 +434,10 @@ class _Resolver:
             return None
         hold = imap.fallback == "hold"
         fallback = default if imap.fallback is None or hold else imap.fallback
-        return InputSpec(name, msg.name, imap.signal, imap.factor, max(lo, phys.minimum), min(hi, phys.maximum),
+        # floats throughout: a decoded value is factor x signal value, clamped to [lo, hi], and the
+        # decoder's inputs reach the plant as InRangeInputs (finite floats in range, not checked again)
+        return InputSpec(name, msg.name, imap.signal, float(imap.factor), float(max(lo, phys.minimum)),
+                         float(min(hi, phys.maximum)),
                          float(timeout), float(fallback), imap.bus == "lin" or hold, index)
 
     # -- sent messages --

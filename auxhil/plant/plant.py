@@ -23,7 +23,7 @@ from auxhil.errors import ModelError
 from auxhil.plant.base import SHAFT_ACCEL, SHAFT_SPEED, DeviceModel, Fidelity, MultiRate, is_finite_state
 from auxhil.plant.belt import Belt, BeltState
 from auxhil.plant.coast import FreeShafts
-from auxhil.signals import INPUTS, OUTPUTS, RAD_S_TO_RPM
+from auxhil.signals import INPUTS, OUTPUTS, RAD_S_TO_RPM, InRangeInputs
 
 LOG = logging.getLogger(__name__)
 
@@ -157,6 +157,9 @@ class Plant:
     def complete_inputs(self, given: Mapping[str, float]) -> dict[str, float]:
         """Defaults overlaid with ``given``, each clamped and finite (counted); the shaft inputs 0 until set."""
         u = self._u_blank.copy()
+        if given.__class__ is InRangeInputs:  # checked where they were made (the bus decoder)
+            u.update(given)
+            return u
         limits = self._limits
         for name, value in given.items():
             try:

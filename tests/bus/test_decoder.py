@@ -10,6 +10,8 @@ import pytest
 
 from auxhil.bus.codec import DIAG_INPUT_CLAMPED, Codec
 from auxhil.bus.decoder import Decoder
+from auxhil.plant.plant import build_plant
+from auxhil.signals import INPUTS, InRangeInputs
 
 from .helpers import frame
 
@@ -185,3 +187,41 @@ def test_a_decoder_runs_on_the_resolved_specs_alone(codec: Codec) -> None:
     assert (dec.counters.accepted, dec.counters.stale_alive, dec.counters.unknown_id) == (1, 1, 1)
     assert codec.counters.frames == 0
     assert dec.receive_filters("lin") == codec.decoder.receive_filters("lin")
+
+
+@pytest.mark.parametrize("overrides", [{}, {
+    "mapping.inputs.ac_duty.factor": 2.0,
+    "mapping.inputs.pump_valve_duty.factor": -1.0,
+}])
+def test_the_inputs_are_in_range_finite_floats_whatever_the_frames_carry(
+    config, plant_outputs, overrides: dict[str, float]
+) -> None:
+    """The decoder's inputs reach the plant as InRangeInputs, which the plant does not check again:
+    after any frame (random payloads, with the E2E CRC made right or left wrong) and any timeout,
+    every value is a float within its physical range (+inf only where that is unbounded), and the
+    plant's full check of the same values changes nothing and counts nothing."""
+    cfg = config.with_overrides(overrides)
+    codec = Codec.from_config(cfg, plant_outputs)
+    plant = build_plant(cfg)
+    rng = random.Random(7)
+    now = 0.0
+    for _ in range(600):
+        rx = rng.choice(codec.resolved.commands)
+        msg = rx.message
+        data = bytes(rng.getrandbits(8) for _ in range(msg.length))
+        e2e = codec.resolved.e2e.get(msg.name)
+        if e2e is not None and rng.random() < 0.8:
+            data = e2e.apply(data, e2e.counter_of(data))
+        sent = can.Message(arbitration_id=msg.frame_id, is_extended_id=msg.is_extended_frame, data=data,
+                           is_fd=msg.is_fd)
+        now += rng.choice([0.0, 0.001, 0.01, 0.2])  # some gaps beyond the timeouts: the fallbacks
+        codec.feed(sent, now, role=rx.role)
+        u = codec.inputs(now)
+        assert type(u) is InRangeInputs
+        for name, v in u.items():
+            assert type(v) is float and (math.isfinite(v) or v == INPUTS[name].maximum == math.inf), (name, v)
+            assert INPUTS[name].minimum <= v <= INPUTS[name].maximum, (name, v)
+        assert plant.complete_inputs(u) == plant.complete_inputs(dict(u))
+    assert plant.counters.clamped == {} and plant.counters.non_finite_inputs == {}
+    assert codec.counters.accepted > 100  # the values reached the slots, not only refusals
+    assert codec.counters.clamped > 0  # and some were beyond the ranges

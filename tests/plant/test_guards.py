@@ -55,3 +55,56 @@ def test_a_non_finite_state_the_outputs_hide_is_found_within_the_check_period(po
             break
     assert plant.counters.device_faults == {"hidden": 1}
     assert 5 <= runs < 5 + STATE_CHECK_TICKS  # found within one check period after it turned NaN
+
+
+def _reference_inputs(blank: dict, limits: dict, given: dict, clamped: dict, non_finite: dict) -> dict:
+    """The guard's contract written plainly: every given value checked at every step."""
+    u = dict(blank)
+    for name, value in given.items():
+        lo, hi = limits[name]
+        v = float(value)
+        if math.isnan(v) or (math.isinf(v) and not (v > 0 and math.isinf(hi))):
+            non_finite[name] = non_finite.get(name, 0) + 1
+        elif v < lo or v > hi:
+            clamped[name] = clamped.get(name, 0) + 1
+            u[name] = lo if v < lo else hi
+        else:
+            u[name] = v
+    return u
+
+
+def test_repeated_and_changing_inputs_are_checked_and_counted_at_every_step() -> None:
+    """A value that stays out of range or non-finite is counted at every step it is given, a name no
+    longer given is back at its default, and neither depends on the order of the names."""
+    cfg = load_config()
+    plant = Plant(cfg, [ViscousDevice()], 0.0016, "hil")
+    blank = plant.complete_inputs({})
+    limits = {"engine_speed_rpm": (0.0, 8000.0), "ac_duty": (0.0, 1.0), "electrical_load_w": (0.0, 5000.0),
+              "ac_torque_limit_nm": (0.0, math.inf)}
+    nan, inf = float("nan"), float("inf")
+    steps = [
+        {"engine_speed_rpm": 900.0, "ac_duty": 0.5, "electrical_load_w": 600.0},
+        {"engine_speed_rpm": 900.0, "ac_duty": 0.5, "electrical_load_w": 600.0},
+        {"engine_speed_rpm": 1e9, "ac_duty": 0.5, "electrical_load_w": 600.0},
+        {"engine_speed_rpm": 1e9, "ac_duty": 0.5, "electrical_load_w": 600.0},  # still clamped: counted again
+        {"engine_speed_rpm": 1e9, "ac_duty": 0.5, "electrical_load_w": nan},
+        {"engine_speed_rpm": 1e9, "ac_duty": 0.5, "electrical_load_w": nan},  # still NaN: counted again
+        {"engine_speed_rpm": 1000.0, "ac_duty": -1.0, "electrical_load_w": 700.0},
+        {"ac_duty": -1.0, "engine_speed_rpm": 1000.0, "electrical_load_w": 700.0},  # another order
+        {"ac_duty": 0.25, "engine_speed_rpm": 1000.0},  # a name no longer given: its default again
+        {"ac_duty": 0.25, "engine_speed_rpm": 1000.0, "ac_torque_limit_nm": inf},
+        {"ac_duty": 0.25, "engine_speed_rpm": 1000.0, "ac_torque_limit_nm": inf},
+        {"ac_duty": 1, "engine_speed_rpm": 1000, "ac_torque_limit_nm": -inf},  # ints; -inf is not finite
+        {"ac_duty": 1, "engine_speed_rpm": 1000, "ac_torque_limit_nm": -inf},
+        {},
+    ]
+    clamped: dict = {}
+    non_finite: dict = {}
+    for i, given in enumerate(steps):
+        u = plant.complete_inputs(given)
+        want = _reference_inputs(blank, limits, given, clamped, non_finite)
+        assert u == want, f"step {i}"
+        assert all(type(v) is float for v in u.values())
+        u["engine_speed_rpm"] = -1.0  # the caller's copy: changing it changes nothing in the guard
+    assert plant.counters.clamped == clamped == {"engine_speed_rpm": 4, "ac_duty": 2}
+    assert plant.counters.non_finite_inputs == non_finite == {"electrical_load_w": 2, "ac_torque_limit_nm": 2}
