@@ -24,6 +24,7 @@ from auxhil.lazynumpy import np
 from auxhil.plant.base import Fidelity
 from auxhil.plant.plant import Plant, build_plant
 from auxhil.scenario import PiecewiseLinear, Scenario
+from auxhil.signals import INPUTS, InRangeInputs
 from auxhil.simplot import PANELS, PLOT_BUCKETS, envelope, write_plot  # noqa: F401  (this module's plot names)
 
 LOG = logging.getLogger(__name__)
@@ -115,12 +116,17 @@ def run_plant(plant: Plant, scenario: Scenario, every: int = 1, progress: Progre
     step = plant.step
     for start in range(0, n_steps, _INPUT_CHUNK):
         ticks = range(start, min(n_steps, start + _INPUT_CHUNK))
-        table = input_table(scenario.inputs, np.arange(ticks.start, ticks.stop) * h)
-        for tick, values in zip(ticks, table):
+        cols = input_columns(scenario.inputs, np.arange(ticks.start, ticks.stop) * h)
+        # a chunk whose every value lies within its input's range (nearly always: the scenario's points
+        # do, and the interpolation between them) goes to the plant as checked; else the plant's guard
+        # clamps what is off (an interpolation that rounds past a range's end) and counts it
+        wrap: Callable[..., Mapping[str, float]] = InRangeInputs if all(
+            _within(name, col) for name, col in zip(names, cols)) else dict
+        for tick, values in zip(ticks, _rows(cols, len(ticks))):
             if player is not None and (tick >= next_fault or player.session.active()):
                 player.at_boundary()
                 next_fault = player.next_tick
-            out = step(dict(zip(names, values)))
+            out = step(wrap(zip(names, values)))
             if tick % every == 0:
                 data[row] = [out[c] for c in columns]
                 row += 1
@@ -153,6 +159,15 @@ def write_events(result: SimResult, path: str | Path) -> Path:
 def input_table(inputs: Mapping[str, PiecewiseLinear], times: np.ndarray) -> list[list[float]]:
     """Every series of ``inputs`` at every time of ``times``: one row per time, as Python floats.
 
+    :meth:`PiecewiseLinear.at` evaluated with numpy (:func:`input_columns`), so every value is
+    identical to the scalar one.
+    """
+    return _rows(input_columns(inputs, times), len(times))
+
+
+def input_columns(inputs: Mapping[str, PiecewiseLinear], times: np.ndarray) -> list[np.ndarray]:
+    """Every series of ``inputs`` at every time of ``times``: one float64 array per series.
+
     :meth:`PiecewiseLinear.at` evaluated with numpy, operation for operation (the
     same interval by ``bisect_right``, the same ``v0 + (v1 - v0) (t - t0) / (t1 - t0)``
     in float64), so every value is identical to the scalar one; it takes 0.4 s off
@@ -173,10 +188,21 @@ def input_table(inputs: Mapping[str, PiecewiseLinear], times: np.ndarray) -> lis
                 col = v0 + (v1 - v0) * (times - t0) / (t1 - t0)
             col = np.where(i < 0, vk[0], np.where(i >= last, vk[-1], col))
         cols.append(col)
+    return cols
+
+
+def _rows(cols: list[np.ndarray], n: int) -> list[list[float]]:
+    """The columns as ``n`` rows of Python floats."""
     if not cols:
-        return [[] for _ in range(len(times))]
+        return [[] for _ in range(n)]
     table: list[list[float]] = np.column_stack(cols).tolist()
     return table
+
+
+def _within(name: str, col: np.ndarray) -> bool:
+    """Whether every value of ``col`` lies within input ``name``'s physical range (NaN does not)."""
+    sig = INPUTS[name]
+    return bool(np.all((col >= sig.minimum) & (col <= sig.maximum)))
 
 
 #: rows formatted by one ``%`` operation in :func:`csv_rows`

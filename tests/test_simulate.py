@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 from numpy.testing import assert_array_equal
 
@@ -61,3 +63,23 @@ def test_a_short_series_is_plotted_whole() -> None:
     y = np.sin(t)
     tk, yk = envelope(t, 100)(y)
     assert tk is t and yk is y
+
+
+def test_inputs_beyond_their_range_are_clamped_and_counted_as_the_plant_guards_them() -> None:
+    """A chunk of inputs that all lie within their ranges reaches the plant as checked; one with a
+    value beyond (a series built past the scenario's checks, or an interpolation rounding past a
+    range's end) goes through the plant's guard: clamped and counted at every step, NaN replaced."""
+    sc = scenario_from_data({"duration_s": 0.016, "inputs": {"engine_speed_rpm": 1000.0}})
+    h = 0.0016
+    beyond = dataclasses.replace(sc, inputs={
+        "engine_speed_rpm": PiecewiseLinear((0.0,), (9000.0,)),  # the range ends at 8000 rpm
+        "pump_valve_duty": PiecewiseLinear((0.0, 0.008), (0.5, float("nan"))),
+    })
+    plant = build_plant(sc.config, step_s=h)
+    result = run_plant(plant, beyond)
+    assert plant.counters.clamped == {"engine_speed_rpm": 10}
+    assert plant.counters.non_finite_inputs == {"pump_valve_duty": 10}  # NaN, and so is every value towards it
+    assert_array_equal(result.column("engine_speed_rpm")[1:], 8000.0)  # the belt reaches the clamped speed
+    inside = build_plant(sc.config, step_s=h)
+    run_plant(inside, sc)
+    assert inside.counters.clamped == {} and inside.counters.non_finite_inputs == {}
