@@ -41,9 +41,9 @@ class InRangeInputs(dict[str, float]):
 
     The bus decoder hands its inputs over as one, having scaled, clamped (to the intersection of the
     signal's range and the physical one) and counted every received value where the frame arrived;
-    the plant then takes them without checking them again (a replay step's input guard was about 7 %
-    of the step).  Whoever changes a value makes a plain ``dict`` of them first (the control plane's
-    overrides do), and the plant checks that as any other mapping.
+    the plant then takes them without checking them again (3-4 % of a replay step's instructions).
+    Whoever changes a value makes a plain ``dict`` of them first (the control plane's overrides do),
+    and the plant checks that as any other mapping.
     """
 
     __slots__ = ()

@@ -350,7 +350,7 @@ class Decoder:
         self.now_s = now_s
         if self._dirty or not (self._valid_from <= now_s <= self._valid_until):
             self._recompute(now_s)
-        out = InRangeInputs(self._cache)  # every value scaled, clamped and finite (_store)
+        out = InRangeInputs(self._cache)  # in range: _store clamps, the fallbacks are checked at load
         if now_s >= self._next_summary:
             self._log_counters(now_s)
         lin = self._lin_rx

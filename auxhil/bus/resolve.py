@@ -435,7 +435,7 @@ class _Resolver:
         hold = imap.fallback == "hold"
         fallback = default if imap.fallback is None or hold else imap.fallback
         # floats throughout: a decoded value is factor x signal value, clamped to [lo, hi], and the
-        # decoder's inputs reach the plant as InRangeInputs (finite floats in range, not checked again)
+        # decoder's inputs reach the plant as InRangeInputs (floats in range, not checked again)
         return InputSpec(name, msg.name, imap.signal, float(imap.factor), float(max(lo, phys.minimum)),
                          float(min(hi, phys.maximum)),
                          float(timeout), float(fallback), imap.bus == "lin" or hold, index)
