@@ -83,3 +83,31 @@ def test_inputs_beyond_their_range_are_clamped_and_counted_as_the_plant_guards_t
     inside = build_plant(sc.config, step_s=h)
     run_plant(inside, sc)
     assert inside.counters.clamped == {} and inside.counters.non_finite_inputs == {}
+
+
+class _ColumnMajorSink:
+    """A sink whose array is not C-contiguous: the rows go in by plain assignment."""
+
+    def __init__(self) -> None:
+        self.data: np.ndarray | None = None
+        self.filled_rows: list[int] = []
+
+    def open(self, columns: tuple[str, ...], units: tuple[str, ...], n_rows: int) -> np.ndarray:
+        self.data = np.empty((n_rows, len(columns)), dtype=float, order="F")
+        return self.data
+
+    def filled(self, rows: int) -> None:
+        self.filled_rows.append(rows)
+
+
+def test_the_rows_are_the_same_in_a_packed_and_in_a_column_major_array() -> None:
+    sc = scenario_from_data({"duration_s": 0.1, "inputs": {"engine_speed_rpm": [[0, 900], [0.1, 2500]],
+                                                           "ac_clutch": 1}})
+    packed = run_plant(build_plant(sc.config), sc, every=3)
+    sink = _ColumnMajorSink()
+    plain = run_plant(build_plant(sc.config), sc, every=3, sink=sink)
+    assert sink.data is not None and not sink.data.flags.c_contiguous
+    assert packed.data.shape == (21, len(packed.columns))  # 63 steps, every third row kept
+    assert_array_equal(plain.data, packed.data)
+    assert sink.filled_rows == [21]
+    assert np.all(np.isfinite(packed.data)) and np.all(np.diff(packed.column("time_s")) > 0)
