@@ -193,7 +193,7 @@ def test_a_decoder_runs_on_the_resolved_specs_alone(codec: Codec) -> None:
     "mapping.inputs.ac_duty.factor": 2.0,
     "mapping.inputs.pump_valve_duty.factor": -1.0,
 }])
-def test_the_inputs_are_in_range_finite_floats_whatever_the_frames_carry(
+def test_the_inputs_are_floats_in_range_whatever_the_frames_carry(
     config, plant_outputs, overrides: dict[str, float]
 ) -> None:
     """The decoder's inputs reach the plant as InRangeInputs, which the plant does not check again:
