@@ -1,7 +1,9 @@
 """The mil pump's written-out seal step equals its readable numpy step.
 
-Tolerance rtol 1e-9 (atol 1e-6 Pa / 1e-12 Nm): numpy's log/cos/sin and ``np.interp`` round differently from
-``math`` in the last bit and ``np.dot`` sums pairwise; the implicit seal step contracts, so those bits do not grow.
+Tolerance: the outputs rtol 1e-12 (atol 1e-12), the seal pressures of the state rtol 1e-11 (atol 1e-6 Pa).
+numpy's log/cos/sin and ``np.interp`` round differently from ``math`` in the last bit and ``np.dot`` sums
+pairwise; the implicit seal step contracts, so those bits do not grow: over these 1500 steps the outputs
+differ by at most 2e-15 and the seal pressures by 1.7e-12, relative.
 """
 
 from __future__ import annotations
@@ -34,9 +36,9 @@ def test_the_written_out_step_follows_the_numpy_step(vanes: int) -> None:
             u[SHAFT_SPEED] = 0.0  # a standing step
         xf, yf = fast.step(t, h if k % 7 else 1e-3, xf, u)  # now and then a long step of many substeps
         xs, ys = slow.step(t, h if k % 7 else 1e-3, xs, u)
-        assert_allclose(xf.seal_pressure_pa, xs.seal_pressure_pa, rtol=1e-9, atol=1e-6)
+        assert_allclose(xf.seal_pressure_pa, xs.seal_pressure_pa, rtol=1e-11, atol=1e-6)
         assert_allclose(xf.angle_rad, xs.angle_rad, rtol=1e-12, atol=1e-12)
         for name in yf:
-            assert_allclose(yf[name], ys[name], rtol=1e-9, atol=1e-12, err_msg=f"{name} step {k}")
+            assert_allclose(yf[name], ys[name], rtol=1e-12, atol=1e-12, err_msg=f"{name} step {k}")
     assert not xf.seal_pressure_pa.flags.writeable
     assert np.ptp(xf.seal_pressure_pa) > 1e5  # the seals carry different pressures: the test saw the ports

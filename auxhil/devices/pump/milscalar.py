@@ -14,9 +14,9 @@ It is the readable :meth:`PumpMil.seal_step` operation for operation, except
 where numpy and ``math`` round differently: ``np.log``/``np.cos``/``np.sin``
 against ``math`` (last bit), ``np.interp``'s own formula for the port and
 friction tables, and ``np.dot``'s pairwise summation of the torque.  The
-results agree with the numpy path to ``rtol = 1e-9`` over thousands of steps
-(``tests/devices/test_pump_mil_scalar.py``): the seal step is implicit and
-contracting, so last-bit differences do not grow.
+outputs agree with the numpy path to ``rtol = 1e-12`` and its seal pressures
+to ``1e-11`` over thousands of steps (``tests/devices/test_pump_mil_scalar.py``):
+the seal step is implicit and contracting, so last-bit differences do not grow.
 """
 
 from __future__ import annotations
