@@ -252,7 +252,9 @@ def test_a_load_dump_through_the_api_lifts_the_b_plus_terminal_and_clearing_it_r
     peak = 0.0
     end = time.monotonic() + 1.0
     while time.monotonic() < end:
-        peak = max(peak, running.signals()["outputs"]["alt_voltage_v"])
+        s = running.signals()
+        assert "alt_voltage_v" in s["outputs"], s  # the whole answer: its tick says whether a frame was read
+        peak = max(peak, s["outputs"]["alt_voltage_v"])
     assert peak > 20.0, peak
     active = running.http.get("/api/v1/faults").json()["active"]
     assert [f["fault"] for f in active] == ["alternator.battery_disconnect"]
