@@ -9,9 +9,11 @@ writer makes the sequence number odd, writes the record, makes it even
 again; a reader copies the record between two reads of the number and tries
 again when they differ or are odd (a writer stopped in the middle of a write
 leaves the reader its last consistent copy).  The reader never blocks the
-writer; the writer is never torn by a reader.  Each write is a separate ``pack_into``
-(one memory copy), so the three stores reach the memory in program order on
-the machines the daemon runs on (x86, whose stores are not reordered).
+writer; the writer is never torn by a reader.  The sequence number is stored and
+loaded as one aligned 8-byte word (an item of a memoryview cast to ``q``), never
+by ``struct.pack_into``, which first zeroes the bytes it packs: a reader racing it
+read 0, "nothing published yet".  The three stores reach the memory in program
+order on the machines the daemon runs on (x86, whose stores are not reordered).
 
 The memory is an anonymous file (``memfd``) handed to the server's process
 by descriptor: nothing named to clean up, freed when both sides closed it.
@@ -31,7 +33,8 @@ from typing import NamedTuple
 
 #: the hub's counters carried with each frame, in this order
 COUNTERS = ("frames", "commands", "rejected_full", "cancelled", "events", "queued")
-_SEQ = struct.Struct("<q")
+#: the sequence number's bytes at the start of the memory
+_SEQ_BYTES = 8
 #: how long a reader waits for a write in progress to end before it takes the last frame it read, s: a
 #: write takes microseconds, but a writer stopped in the middle of one (a VM whose vCPU the host descheduled,
 #: a debugger) would hold it for as long as it is stopped, and the reader runs in the server's event loop
@@ -59,8 +62,10 @@ class FrameBoard:
         self.output_names = tuple(output_names)
         n = 2 + len(COUNTERS) + len(self.input_names) + len(self.output_names)
         self._record = struct.Struct(f"<{n}d")
-        self.size = _SEQ.size + self._record.size
+        self.size = _SEQ_BYTES + self._record.size
         self._map = mmap.mmap(fd, self.size)
+        #: the sequence number as one native 8-byte word: each store and load a single aligned access
+        self._seq_word = memoryview(self._map)[:_SEQ_BYTES].cast("q")
         self._seq = 0
         self._inputs = itemgetter(*self.input_names) if len(self.input_names) > 1 else None
         self._outputs = itemgetter(*self.output_names) if len(self.output_names) > 1 else None
@@ -78,7 +83,7 @@ class FrameBoard:
         """A new board on a new anonymous memory file (sequence 0: nothing published)."""
         fd = os.memfd_create("auxhil-frame", 0)  # not inherited; passed to the server's process by pass_fds
         n = 2 + len(COUNTERS) + len(input_names) + len(output_names)
-        os.ftruncate(fd, _SEQ.size + 8 * n)
+        os.ftruncate(fd, _SEQ_BYTES + 8 * n)
         return cls(fd, input_names, output_names, defaults)
 
     # -- the loop's side -------------------------------------------------------
@@ -100,10 +105,10 @@ class FrameBoard:
         except KeyError:
             outs = [outputs.get(n, math.nan) for n in self.output_names]
         seq = self._seq
-        m = self._map
-        _SEQ.pack_into(m, 0, seq + 1)  # odd: a write in progress
-        self._record.pack_into(m, _SEQ.size, tick, time_s, *counters, *ins, *outs)
-        _SEQ.pack_into(m, 0, seq + 2)
+        word = self._seq_word
+        word[0] = seq + 1  # odd: a write in progress
+        self._record.pack_into(self._map, _SEQ_BYTES, tick, time_s, *counters, *ins, *outs)
+        word[0] = seq + 2
         self._seq = seq + 2
 
     def _input_values(self, inputs: Mapping[str, float]) -> Sequence[float]:
@@ -119,15 +124,16 @@ class FrameBoard:
         is the latest consistent one, and it is returned (None if it has read none).
         """
         m = self._map
+        word = self._seq_word
         deadline = 0.0
         attempt = 0
         while True:
-            before = _SEQ.unpack_from(m, 0)[0]
+            before = word[0]
             if before == 0:
                 return None
             if not before & 1:
-                values = self._record.unpack_from(m, _SEQ.size)
-                if _SEQ.unpack_from(m, 0)[0] == before:
+                values = self._record.unpack_from(m, _SEQ_BYTES)
+                if word[0] == before:
                     self._last = self._frame(values)
                     return self._last
             attempt += 1
@@ -148,6 +154,7 @@ class FrameBoard:
         return BoardFrame(int(values[0]), values[1], counters, inputs, outputs)
 
     def close(self) -> None:
+        self._seq_word.release()  # the map cannot close while a view of it exists
         self._map.close()
         with contextlib.suppress(OSError):
             os.close(self.fd)

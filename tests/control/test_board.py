@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import struct
 import subprocess
 import sys
@@ -34,6 +35,26 @@ while len(ticks) < 200 and time.monotonic() < end:
     values = [f.time_s, *f.counters.values(), *f.inputs.values(), *f.outputs.values()]
     torn += any(v != f.tick for v in values)
 print(json.dumps({"reads": reads, "torn": torn, "ticks": len(ticks)}))
+"""
+
+
+#: a reader process: after the first frame, reads the board as fast as it can for SECONDS and counts the
+#: reads that found nothing published (a frame was, so each such read lost it)
+RACER = r"""
+import json, sys, time
+from auxhil.control.board import FrameBoard
+fd, seconds = int(sys.argv[1]), float(sys.argv[2])
+board = FrameBoard(fd, sys.argv[3].split(","), sys.argv[4].split(","))
+print("ready", flush=True)
+while board.read() is None:
+    pass
+reads = lost = 0
+end = time.monotonic() + seconds
+while time.monotonic() < end:
+    for _ in range(100):
+        lost += board.read() is None
+    reads += 100
+print(json.dumps({"reads": reads, "lost": lost}))
 """
 
 
@@ -92,7 +113,7 @@ def test_a_writer_stopped_in_the_middle_of_a_write_leaves_the_reader_its_last_fr
     # the writer's first half of a write (the sequence odd, part of the record new), then nothing: a
     # daemon whose vCPU the host stopped there, as seen by the server's process
     board = FrameBoard.create(INPUTS, OUTPUTS)
-    fresh = FrameBoard(board.fd, INPUTS, OUTPUTS)  # a reader that has read nothing yet
+    fresh = FrameBoard(os.dup(board.fd), INPUTS, OUTPUTS)  # a reader that has read nothing yet
     try:
         board.publish(5, 0.008, range(len(COUNTERS)), dict.fromkeys(INPUTS, 5.0), dict.fromkeys(OUTPUTS, 5.0))
         first = board.read()
@@ -111,5 +132,31 @@ def test_a_writer_stopped_in_the_middle_of_a_write_leaves_the_reader_its_last_fr
         latest = fresh.read()
         assert latest is not None and latest.tick == 6 and latest.outputs["alt_current_a"] == 6.0
     finally:
-        fresh._map.close()
+        fresh.close()
         board.close()
+
+
+def test_a_reader_racing_the_writer_never_reads_nothing_published_once_a_frame_was() -> None:
+    # struct.pack_into zeroes the bytes it packs before it writes them: a sequence number written with it
+    # read as 0 ("nothing published") in one read in 60 here, against a writer publishing 280 000 frames a
+    # second (at the daemon's 625 a second, about one read in 27 000: a GET /signals answered with no frame)
+    board = FrameBoard.create(INPUTS, OUTPUTS)
+    try:
+        reader = subprocess.Popen(
+            [sys.executable, "-c", RACER, str(board.fd), "3", ",".join(INPUTS), ",".join(OUTPUTS)],
+            pass_fds=(board.fd,), stdout=subprocess.PIPE, text=True)
+        assert reader.stdout is not None
+        assert reader.stdout.readline() == "ready\n"
+        counters = [0] * len(COUNTERS)
+        inputs = dict.fromkeys(INPUTS, 1.0)
+        outputs = dict.fromkeys(OUTPUTS, 1.0)
+        tick = 0
+        end = time.monotonic() + 60.0
+        while reader.poll() is None and time.monotonic() < end:
+            tick += 1
+            board.publish(tick, float(tick), counters, inputs, outputs)
+        result = json.loads(reader.communicate(timeout=30)[0])
+    finally:
+        board.close()
+    assert result["reads"] > 10_000 and tick > 10_000  # both sides ran, side by side
+    assert result["lost"] == 0
