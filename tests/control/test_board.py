@@ -86,25 +86,31 @@ def test_an_input_the_frame_does_not_carry_reads_the_plants_default() -> None:
         board.close()
 
 
-def test_a_reader_in_another_process_never_sees_a_torn_frame() -> None:
+def _race(script: str, seconds: float) -> tuple[dict, int]:
+    """Run reader ``script`` in another process while this one publishes frame after frame (every value of
+    frame N is N) until the reader ends; its JSON result and the number of frames published."""
     board = FrameBoard.create(INPUTS, OUTPUTS)
     try:
         reader = subprocess.Popen(
-            [sys.executable, "-c", READER, str(board.fd), "30", ",".join(INPUTS), ",".join(OUTPUTS)],
+            [sys.executable, "-c", script, str(board.fd), str(seconds), ",".join(INPUTS), ",".join(OUTPUTS)],
             pass_fds=(board.fd,), stdout=subprocess.PIPE, text=True)
         assert reader.stdout is not None
         assert reader.stdout.readline() == "ready\n"
         counters = [0] * len(COUNTERS)
         tick = 0
         end = time.monotonic() + 60.0
-        while reader.poll() is None and time.monotonic() < end:  # every value of frame N is N
+        while reader.poll() is None and time.monotonic() < end:
             tick += 1
             counters[:] = [tick] * len(COUNTERS)
             board.publish(tick, float(tick), counters, dict.fromkeys(INPUTS, float(tick)),
                           dict.fromkeys(OUTPUTS, float(tick)))
-        result = json.loads(reader.communicate(timeout=30)[0])  # what followed 'ready'
+        return json.loads(reader.communicate(timeout=30)[0]), tick  # what followed 'ready'
     finally:
         board.close()
+
+
+def test_a_reader_in_another_process_never_sees_a_torn_frame() -> None:
+    result, _ = _race(READER, 30.0)
     assert result["ticks"] == 200 and result["reads"] >= 200  # it read while the frames changed under it
     assert result["torn"] == 0
 
@@ -138,25 +144,9 @@ def test_a_writer_stopped_in_the_middle_of_a_write_leaves_the_reader_its_last_fr
 
 def test_a_reader_racing_the_writer_never_reads_nothing_published_once_a_frame_was() -> None:
     # struct.pack_into zeroes the bytes it packs before it writes them: a sequence number written with it
-    # read as 0 ("nothing published") in one read in 60 here, against a writer publishing 280 000 frames a
-    # second (at the daemon's 625 a second, about one read in 27 000: a GET /signals answered with no frame)
-    board = FrameBoard.create(INPUTS, OUTPUTS)
-    try:
-        reader = subprocess.Popen(
-            [sys.executable, "-c", RACER, str(board.fd), "3", ",".join(INPUTS), ",".join(OUTPUTS)],
-            pass_fds=(board.fd,), stdout=subprocess.PIPE, text=True)
-        assert reader.stdout is not None
-        assert reader.stdout.readline() == "ready\n"
-        counters = [0] * len(COUNTERS)
-        inputs = dict.fromkeys(INPUTS, 1.0)
-        outputs = dict.fromkeys(OUTPUTS, 1.0)
-        tick = 0
-        end = time.monotonic() + 60.0
-        while reader.poll() is None and time.monotonic() < end:
-            tick += 1
-            board.publish(tick, float(tick), counters, inputs, outputs)
-        result = json.loads(reader.communicate(timeout=30)[0])
-    finally:
-        board.close()
-    assert result["reads"] > 10_000 and tick > 10_000  # both sides ran, side by side
+    # read as 0 ("nothing published") in about one read in 120 here, against a writer publishing 190 000
+    # frames a second (at the daemon's 625 a second, of the order of one read in 30 000: a GET /signals
+    # answered with no frame)
+    result, frames = _race(RACER, 3.0)
+    assert result["reads"] > 10_000 and frames > 10_000  # both sides ran, side by side
     assert result["lost"] == 0
