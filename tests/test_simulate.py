@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from numpy.testing import assert_array_equal
+from numpy.testing import assert_allclose, assert_array_equal
 
 from auxhil.plant.plant import build_plant
 from auxhil.scenario import PiecewiseLinear, scenario_from_data
@@ -110,4 +110,8 @@ def test_the_rows_are_the_same_in_a_packed_and_in_a_column_major_array() -> None
     assert packed.data.shape == (21, len(packed.columns))  # 63 steps, every third row kept
     assert_array_equal(plain.data, packed.data)
     assert sink.filled_rows == [21]
-    assert np.all(np.isfinite(packed.data)) and np.all(np.diff(packed.column("time_s")) > 0)
+    assert np.all(np.isfinite(packed.data))
+    # each row at its place with its columns: step 3k at t = 3k h, the engine at the ramp's 900 + 16 000 t rpm
+    t = 3 * 0.0016 * np.arange(21)
+    assert_allclose(packed.column("time_s"), t, rtol=1e-12, atol=1e-15)
+    assert_allclose(packed.column("engine_speed_rpm"), 900.0 + 16_000.0 * t, rtol=1e-12)
