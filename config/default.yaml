@@ -14,7 +14,7 @@ runtime:
   warmup_s: 0.0003         # s; [0, 0.01] (range: and below half of frame_s); measured (benchmarks/sleep_penalty.py): a rehearsed plant step 0.3 ms ahead, then a spin, removes the VM's 2-3x wake-up penalty; 0 = sleep to the deadline
   realtime_priority: 0     # 1..99, 0 = normal; [0, 99] (range: sched(7): SCHED_FIFO priorities 1-99); estimate: 80 on a rig (below the CAN IRQ threads at 90 in PREEMPT_RT)
   cpu_affinity: []         # CPU numbers, [] = all; [0, 8191] (range: each; Linux builds for at most 8192 CPUs, NR_CPUS of MAXSMP); estimate: pin to an isolated core on a rig (isolcpus); measured on a 2-vCPU VM beside 2 burners at SCHED_FIFO 80: pinning alone changes the frame p99 by < 3 % (docs/reliability.md)
-  lock_memory: false       # mlockall; estimate: true on a rig (needs CAP_IPC_LOCK or LimitMEMLOCK=infinity); measured: ~1 % of frames take a minor page fault, 1 of the slowest 1 % (docs/reliability.md), so off by default
+  lock_memory: false       # mlockall; estimate: true on a rig (needs CAP_IPC_LOCK or LimitMEMLOCK=infinity); measured: 1.6 % of frames take a minor page fault, 7 of the slowest 175 (docs/reliability.md), so off by default
   gc_freeze: true          # gc.freeze() after start-up, automatic collector off, young generations collected between frames once a beat; measured: no collection inside a frame
   stats_interval_s: 10.0   # s; [0, 86400] (range: at most one line a day); estimate: a frame-statistics log line every 10 s
   status_interval_s: 1.0   # s; [0, 86400] (range: at most one line a day); one-line live status on stderr every second
