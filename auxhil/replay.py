@@ -28,14 +28,13 @@ from __future__ import annotations
 import gzip
 import io
 import logging
-import multiprocessing
 import os
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from datetime import datetime
 from itertools import chain
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
 
 import can
 from can.io.asc import ASCWriter
@@ -47,12 +46,18 @@ from auxhil.config import Config, config_from_data
 from auxhil.errors import LogError, MissingExtraError
 from auxhil.faults.schedule import ScheduledFault
 from auxhil.faults.session import FaultEvent
+from auxhil.lazyimport import lazy
 from auxhil.lazynumpy import np
 from auxhil.logread import LogSource, log_suffix
 from auxhil.plant.base import Fidelity
 from auxhil.plant.plant import Plant, build_plant
 from auxhil.replayfaults import FaultRun
 from auxhil.simulate import csv_text
+
+if TYPE_CHECKING:
+    import multiprocessing
+else:  # executed when a replay takes worker processes (``jobs``): one log's replay does not pay its import
+    multiprocessing = lazy("multiprocessing")
 
 LOG = logging.getLogger(__name__)
 

@@ -76,6 +76,7 @@ def test_a_start_up_imports_only_what_the_command_uses(command: str, jobs: dict[
         assert "can" in imported
         assert "numpy" not in imported
         assert "yaml" not in imported  # the parameter file's (and the ECU's scenario's) data are stored
+        assert "multiprocessing" not in imported  # replay's worker processes (``--jobs``) only when taken
 
 
 BUILD = textwrap.dedent("""
