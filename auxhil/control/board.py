@@ -12,7 +12,7 @@ leaves the reader its last consistent copy).  The reader never blocks the
 writer; the writer is never torn by a reader.  The sequence number is stored and
 loaded as one aligned 8-byte word (an item of a memoryview cast to ``q``), never
 by ``struct.pack_into``, which first zeroes the bytes it packs: a reader racing it
-read 0, "nothing published yet".  The three stores reach the memory in program
+would read 0, "nothing published yet".  The three stores reach the memory in program
 order on the machines the daemon runs on (x86, whose stores are not reordered).
 
 The memory is an anonymous file (``memfd``) handed to the server's process
