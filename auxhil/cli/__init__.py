@@ -16,6 +16,7 @@ from collections.abc import Sequence
 
 from auxhil import __version__
 from auxhil.cli.options import add_logging_options
+from auxhil.compiled import build_name
 from auxhil.errors import AuxhilError
 
 LOG = logging.getLogger(__name__)
@@ -58,13 +59,26 @@ def chosen_subcommand(argv: Sequence[str]) -> str | None:
     return None
 
 
+class _Version(argparse.Action):
+    """``--version``: the version and the build (pure Python or the plant compiled), looked up when asked."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str = argparse.SUPPRESS,
+                 default: str = argparse.SUPPRESS, help: str = "show the version and the build, and exit") -> None:
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values: object,
+                 option_string: str | None = None) -> None:
+        sys.stdout.write(f"auxhil {__version__} ({build_name()})\n")  # on stdout, as argparse's own version action
+        parser.exit()
+
+
 def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     """The ``auxhil`` parser: every subcommand, or ``only`` that one (a module of :data:`SUBCOMMANDS`)."""
     parser = argparse.ArgumentParser(
         prog="auxhil",
         description="HiL simulator of an engine's belt-driven auxiliary devices.",
     )
-    parser.add_argument("--version", action="version", version=f"auxhil {__version__}")
+    parser.add_argument("--version", action=_Version)
     parser.add_argument("--debug", action="store_true", help="show tracebacks and debug logging")
     parser.add_argument(
         "-v", "--verbose", action="count", default=0, help="more logging (-v info, -vv debug)"

@@ -33,6 +33,7 @@ from typing import Any
 
 from auxhil.cli.options import add_set_option
 from auxhil.cli.run import DRIVE_CYCLE
+from auxhil.compiled import build_name
 from auxhil.config import load_config, parse_override
 from auxhil.errors import ConfigError
 from auxhil.runtime.clock import Clock
@@ -157,6 +158,7 @@ def measure(seconds: float, overrides: dict[str, Any] | None = None, mil: bool =
         "rss_mb": round(rss_running[0] / 2**20, 1),
         "rss_before_daemon_mb": round(rss_before / 2**20, 1),
         "histogram_resolution_us": 1.0,
+        "build": build_name(),
     }
     out["frame_compute_hot_us"] = _hot_compute(config, scenario, frames=max(625, min(s.frames, 12_500)))
     cost = _alternator_mil_cost(config.runtime.frame_s) if mil else None
@@ -181,6 +183,7 @@ def format_table(figures: dict[str, Any]) -> str:
     c = figures["frame_compute_us"]
     hot = figures["frame_compute_hot_us"]
     rows = [
+        ("build", figures.get("build", "")),
         ("devices", ", ".join(figures["devices"])),
         ("frames", f"{figures['frames']} in {figures['seconds']} s"),
         ("frame budget", f"{figures['frame_budget_us']:.0f} us"),

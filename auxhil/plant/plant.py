@@ -18,6 +18,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from math import isfinite
 
+from mypy_extensions import mypyc_attr
+
 from auxhil.config import Config
 from auxhil.errors import ModelError
 from auxhil.plant.base import SHAFT_ACCEL, SHAFT_SPEED, DeviceModel, Fidelity, MultiRate, is_finite_state
@@ -33,6 +35,7 @@ LOG = logging.getLogger(__name__)
 STATE_CHECK_TICKS = 16
 
 
+@mypyc_attr(native_class=False)
 @dataclass
 class PlantCounters:
     """What the guards did, for diagnostics and ``SIM_Status``."""
@@ -47,6 +50,7 @@ class PlantCounters:
     faulted_now: set[str] = field(default_factory=set)
 
 
+@mypyc_attr(native_class=False)
 class Plant:
     """Belt and devices at a fixed base step ``h`` (time is ``tick * h``)."""
 

@@ -41,12 +41,13 @@ class _Pickler(pickle.Pickler):
     """Pickles one piece; the large containers inside it become pieces of their own (before it)."""
 
     def __init__(self, file: io.BytesIO, root: object, pieces: list[bytes], numbers: dict[int, int],
-                 open_ids: set[int]) -> None:
+                 open_ids: set[int], kept: list[object]) -> None:
         super().__init__(file, protocol=pickle.HIGHEST_PROTOCOL)
         self._root = root
         self._pieces = pieces
         self._numbers = numbers
         self._open = open_ids
+        self._kept = kept
 
     def persistent_id(self, obj: Any) -> int | None:
         if obj is self._root or not _cut(obj):
@@ -56,7 +57,7 @@ class _Pickler(pickle.Pickler):
         if number is None:
             if key in self._open:  # an object inside itself: pieces cannot refer to a later one
                 raise _CycleError
-            number = _dump(obj, self._pieces, self._numbers, self._open)
+            number = _dump(obj, self._pieces, self._numbers, self._open, self._kept)
         return number
 
 
@@ -81,24 +82,29 @@ def _cut(obj: object) -> bool:
     if kind is dict:
         n = len(obj)  # type: ignore[arg-type]
         return n >= PIECE_ITEMS or (n >= 2 and type(next(iter(obj.values()))) in _CONTAINERS)  # type: ignore[attr-defined]
-    return hasattr(obj, "__dict__") and not isinstance(obj, _BY_NAME)
+    # an instance: its attributes in a __dict__, or in the C fields of a class of the compiled build
+    return (hasattr(obj, "__dict__") or hasattr(kind, "__mypyc_attrs__")) and not isinstance(obj, _BY_NAME)
 
 
-def _dump(obj: object, pieces: list[bytes], numbers: dict[int, int], open_ids: set[int]) -> int:
+def _dump(obj: object, pieces: list[bytes], numbers: dict[int, int], open_ids: set[int],
+          kept: list[object]) -> int:
     open_ids.add(id(obj))
     buffer = io.BytesIO()
-    _Pickler(buffer, obj, pieces, numbers, open_ids).dump(obj)
+    _Pickler(buffer, obj, pieces, numbers, open_ids, kept).dump(obj)
     open_ids.discard(id(obj))
     pieces.append(buffer.getvalue())
     numbers[id(obj)] = len(pieces) - 1
+    kept.append(obj)
     return len(pieces) - 1
 
 
 def dumps(obj: object) -> list[bytes]:
     """``obj`` as pickled pieces (children first, ``obj`` last), for :func:`loads`."""
     pieces: list[bytes] = []
+    # ids are keys only while dumping, and every piece's object is kept alive until then: an object's state
+    # may be made for its pickle (a compiled class's __getstate__), and a dead one's id can come back
     try:
-        _dump(obj, pieces, {}, set())  # ids are keys only while dumping: every object is alive in ``obj``
+        _dump(obj, pieces, {}, set(), [])
     except _CycleError:
         return [pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)]
     return pieces

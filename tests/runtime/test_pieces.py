@@ -12,6 +12,7 @@ import pytest
 from auxhil.config import load_config
 from auxhil.plant.plant import build_plant
 from auxhil.runtime import pieces
+from auxhil.runtime.pieces import PIECE_ITEMS
 
 
 @dataclass(frozen=True)
@@ -67,8 +68,10 @@ def test_a_plant_with_a_large_bridge_map_steps_exactly_like_the_original() -> No
     plant = build_plant(config, "hil")
     cut = pieces.dumps((config, plant))
     assert len(cut) > 2 * 59  # the rows of the map's cells are pieces of their own
-    whole_map = len(pickle.dumps(plant.devices[1].bridge, protocol=pickle.HIGHEST_PROTOCOL))
-    assert max(len(p) for p in cut) < whole_map / 8  # the largest piece (G, 60 x 15) a small part of the map
+    bridge = plant.devices[1].bridge  # type: ignore[attr-defined]
+    table = len(pickle.dumps(bridge.g, protocol=pickle.HIGHEST_PROTOCOL))
+    assert table > 60 * 15 * 9  # 900 floats of 9 bytes each
+    assert max(len(p) for p in cut) <= table + 16  # the largest piece: one table of the map (G or H, 60 x 15)
     config2, copy = pieces.loads(cut)
     assert copy.config is config2
     u = {"engine_speed_rpm": 2500.0, "ac_clutch": 1.0, "ac_duty": 0.6, "electrical_load_w": 1200.0}
@@ -85,3 +88,28 @@ def test_joined_pieces_split_back_into_the_same_pieces_and_a_cut_string_is_refus
         with pytest.raises(pickle.UnpicklingError, match="but the data ends at"):
             pieces.split(joined[:end])
 
+
+
+
+class _MadeState:
+    """Pickles through a state made anew at each pickle, as the compiled build's classes do (``__getstate__``);
+    without a ``__dict__`` it is no piece of its own, but its state is."""
+
+    __slots__ = ("values",)
+
+    def __init__(self, values: list[int] | None) -> None:
+        self.values = values
+
+    def __reduce__(self) -> tuple[type, tuple[None], dict[str, int]]:
+        assert self.values is not None
+        return (_MadeState, (None,), {f"v{i}": v for i, v in enumerate(self.values)})  # gone once pickled
+
+    def __setstate__(self, state: dict[str, int]) -> None:
+        self.values = list(state.values())
+
+
+def test_a_state_made_for_the_pickle_is_not_mistaken_for_a_later_one() -> None:
+    # each state is a piece of its own (PIECE_ITEMS keys); once freed, its id comes back for the next one
+    objects = [_MadeState([k] * PIECE_ITEMS) for k in range(50)]
+    back = pieces.loads(pieces.dumps(objects))
+    assert [o.values for o in back] == [o.values for o in objects]

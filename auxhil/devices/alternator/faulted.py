@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 from auxhil.devices.alternator.battery import BatteryState as _BatteryState
 from auxhil.devices.alternator.battery import slow_step, source_voltage
@@ -236,7 +237,12 @@ def faulted_variant(base: AlternatorModel, fault: AlternatorFault) -> Alternator
     if fault.healthy:
         return base
     model = FaultedAlternatorModel.__new__(FaultedAlternatorModel)
-    model.__dict__.update(base.__dict__)
+    # base's attributes as copy.copy takes them: a __dict__, or the fields of the compiled build's class
+    state: Any = base.__reduce_ex__(4)[2]
+    if hasattr(model, "__setstate__"):
+        model.__setstate__(state)
+    else:
+        model.__dict__.update(state)
     model.fault = fault
     model._bridge_topology = OpenDiodes(fault.open_diodes) if fault.open_diodes else None
     if fault.shorted_diode is not None:

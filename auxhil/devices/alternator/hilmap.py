@@ -52,6 +52,8 @@ import threading
 import time
 from dataclasses import dataclass
 
+from mypy_extensions import mypyc_attr
+
 from auxhil.devices.alternator.machine import MachineParams, SteadyCycle
 from auxhil.devices.alternator.stator import TWO_PI, stator_step
 from auxhil.lazynumpy import np
@@ -68,6 +70,7 @@ _FIELD_VOLTAGE_MAX_V = 18.0
 MAP_TEMP_RANGE_C = (-40.0, 250.0)
 
 
+@mypyc_attr(native_class=False)
 @dataclass(frozen=True)
 class BridgeMap:
     """``G(a, b)`` and ``H(a, b)`` on ``s = sqrt(ln(a / a_c))`` by ``y = ln(b)``, bilinear.
@@ -287,6 +290,7 @@ def generate(key: tuple[float | int, ...]) -> BridgeMap:
     )
 
 
+@mypyc_attr(allow_interpreted_subclasses=True)
 class CycleAverager:
     """:func:`cycle_average` for one machine and map, the per-step path of the hil model.
 

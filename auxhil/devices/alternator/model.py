@@ -41,6 +41,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import ClassVar, NamedTuple
 
+from mypy_extensions import mypyc_attr
+
 from auxhil.devices.alternator.battery import (
     BatteryParams,
     BatteryState,
@@ -92,6 +94,7 @@ TEMPERATURE_OUTPUTS: dict[str, str] = {
 }
 
 
+@mypyc_attr(native_class=False)
 @dataclass(frozen=True)
 class ElectricalParams:
     """The four sections the electrical system owns."""
@@ -133,6 +136,7 @@ class AlternatorState(NamedTuple):
     t_diode: float
 
 
+@mypyc_attr(allow_interpreted_subclasses=True)
 class AlternatorModel(DeviceModel):
     """Claw-pole alternator with LIN regulator, DC link, battery and loads."""
 

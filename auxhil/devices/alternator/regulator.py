@@ -41,10 +41,13 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from mypy_extensions import mypyc_attr
+
 from auxhil.params import Checks
 from auxhil.signals import RAD_S_TO_RPM
 
 
+@mypyc_attr(native_class=False)
 @dataclass(frozen=True)
 class RegulatorParams:
     """Section ``regulator``."""
@@ -199,6 +202,7 @@ def regulate(
 _new_tuple = tuple.__new__
 
 
+@mypyc_attr(allow_interpreted_subclasses=True)
 class Regulator:
     """The regulator of one model: :func:`regulate` with its per-step costs hoisted.
 

@@ -38,6 +38,8 @@ import math
 from math import cos, expm1, log, sin
 from typing import NamedTuple
 
+from mypy_extensions import mypyc_attr
+
 from auxhil.devices.compressor.kernel import PI, TWO_PI, Cylinders, Sweep
 
 #: ``tuple.__new__``: builds a NamedTuple without its generated ``__new__`` (a Python call)
@@ -271,6 +273,7 @@ def _through_bdc(g: _Gas, m: float, ca: float, sa: float, dist: float, pts: list
     return m2, work + shut, fric, disc
 
 
+@mypyc_attr(allow_interpreted_subclasses=True)
 class FastMeanKernel:
     """:func:`.kernel.sweep_mean` of one cylinder bank, written out; call it as that function without ``cyl``."""
 

@@ -43,12 +43,15 @@ import math
 from dataclasses import dataclass
 from math import exp
 
+from mypy_extensions import mypyc_attr
+
 #: a cylinder within this relative volume of its suction limit has the valve open
 _OPEN = 1.0 + 1e-12
 #: the suction valve's drop is capped at this share of the suction pressure (choked port)
 MAX_SUCTION_DROP = 0.5
 
 
+@mypyc_attr(native_class=False)
 @dataclass(frozen=True)
 class Losses:
     """The derived constants of the valve losses and the blow-by of one cylinder bank."""

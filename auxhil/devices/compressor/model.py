@@ -10,6 +10,8 @@ import sys
 from collections.abc import Mapping
 from typing import Any, ClassVar, Literal, NamedTuple
 
+from mypy_extensions import mypyc_attr
+
 from auxhil import diskcache
 from auxhil.devices.compressor import fast, kernel, leakage
 from auxhil.devices.compressor.capacity import enthalpy_rise_j_kg
@@ -56,6 +58,7 @@ MIL_TOP_SPEED_RPM = 5250.0
 MIL_MAX_HOLD_S = 1e-4
 
 
+@mypyc_attr(allow_interpreted_subclasses=True)
 class Compressor(DeviceModel):
     """Variable-angle swash-plate compressor with clutch and stroke control."""
 

@@ -34,6 +34,8 @@ import math
 from bisect import bisect_right
 from typing import NamedTuple
 
+from mypy_extensions import mypyc_attr
+
 from auxhil.devices.pump.geometry import displacement_m3_rad
 from auxhil.devices.pump.params import PumpParams
 from auxhil.signals import M3_S_TO_L_MIN, PA_PER_BAR
@@ -53,6 +55,7 @@ class CircuitState(NamedTuple):
     bypass_flow_m3_s: float
 
 
+@mypyc_attr(allow_interpreted_subclasses=True)
 class Circuit:
     """Discharge pressure and flows from shaft speed, steering torque and valve position."""
 

@@ -14,6 +14,8 @@ import math
 from collections.abc import Mapping
 from typing import Any, ClassVar, TypeVar
 
+from mypy_extensions import mypyc_attr
+
 from auxhil.devices.pump.circuit import Circuit
 from auxhil.devices.pump.geometry import mean_friction_coefficient
 from auxhil.devices.pump.params import PumpParams
@@ -50,6 +52,7 @@ def pump_outputs(static: T, friction: T, pressure: T, gear_flow: T, bypass_flow:
     }
 
 
+@mypyc_attr(allow_interpreted_subclasses=True)
 class PumpBase(DeviceModel):
     """What both pump fidelities share: interface, circuit, valve lag."""
 
@@ -77,6 +80,7 @@ class PumpBase(DeviceModel):
         return self._static_factor * (discharge_pa - self._intake_pa)
 
 
+@mypyc_attr(allow_interpreted_subclasses=True)
 class PumpHil(PumpBase):
     """The simple model at the real-time frame; state: bypass valve position."""
 

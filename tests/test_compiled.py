@@ -1,0 +1,108 @@
+"""The optional compiled build (``setup.py``): what it compiles, how an install tells, and that it computes
+exactly what its source computes.
+
+The equality test runs only in the compiled build (CI builds it after the pure-Python run): it steps the
+plant through a drive twice, once on the compiled modules and once on a copy of their source, and
+compares every output bit for bit.
+"""
+
+from __future__ import annotations
+
+import ast
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from auxhil.cli import main
+from auxhil.compiled import MODULES, build_name, compiled_modules, stale_modules
+
+ROOT = Path(__file__).resolve().parent.parent
+
+#: steps a drive (the compressor engaging, the load stepping, the pump's valve and the steering moving)
+#: at ``FIDELITY`` and prints the outputs' SHA-256 and where the plant's module came from
+PROBE = textwrap.dedent("""
+    import hashlib, sys
+    from auxhil.scenario import scenario_from_data
+    from auxhil.plant.plant import build_plant
+    from auxhil.simulate import run_plant
+    import auxhil.plant.plant as module
+    fidelity, seconds = sys.argv[1], float(sys.argv[2])
+    sc = scenario_from_data({
+        "duration_s": seconds, "fidelity": fidelity,
+        "inputs": {
+            "engine_speed_rpm": [[0, 800], [seconds * 0.3, 3000], [seconds * 0.6, 1500], [seconds, 2500]],
+            "electrical_load_w": [[0, 600], [seconds * 0.5, 600], [seconds * 0.5, 1800]],
+            "ac_clutch": [[0, 0], [seconds * 0.2, 0], [seconds * 0.2, 1]],
+            "ac_duty": 0.7,
+            "pump_valve_duty": [[0, 0.1], [seconds, 0.9]],
+            "steering_torque_nm": [[0, 0], [seconds * 0.4, 4], [seconds * 0.8, -4]],
+        },
+    })
+    result = run_plant(build_plant(sc.config), sc)
+    print(hashlib.sha256(result.data.tobytes()).hexdigest(), result.data.shape[0], module.__file__)
+""")
+
+
+def test_the_build_compiles_the_modules_the_package_names() -> None:
+    tree = ast.parse((ROOT / "setup.py").read_text(encoding="utf-8"))
+    listed = next(node.value for node in tree.body if isinstance(node, ast.Assign)
+                  and any(isinstance(t, ast.Name) and t.id == "COMPILED" for t in node.targets))
+    paths = [ast.literal_eval(elt) for elt in listed.elts]  # type: ignore[attr-defined]
+    assert paths == [name.replace(".", "/") + ".py" for name in MODULES]
+    for path in paths:
+        assert (ROOT / path).is_file(), path
+
+
+def test_an_extension_beside_its_source_counts_as_compiled(tmp_path: Path) -> None:
+    plant = tmp_path / "auxhil" / "plant"
+    plant.mkdir(parents=True)
+    (plant / "plant.py").write_text("", encoding="utf-8")
+    assert compiled_modules(tmp_path) == ()
+    (plant / "plant.cpython-311-x86_64-linux-gnu.so").write_bytes(b"")
+    (plant / "belt.cpython-311-x86_64-linux-gnu.so").write_bytes(b"")  # not one the build compiles
+    assert compiled_modules(tmp_path) == ("auxhil.plant.plant",)
+    assert stale_modules(tmp_path) == ()
+    os.utime(plant / "plant.py", (1e9, 2e9))  # the source edited after the build
+    os.utime(plant / "plant.cpython-311-x86_64-linux-gnu.so", (1e9, 1e9))
+    assert stale_modules(tmp_path) == ("auxhil.plant.plant",)
+
+
+def test_version_names_the_build(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as end:
+        main(["--version"])
+    assert end.value.code == 0
+    out = capsys.readouterr().out
+    assert out.startswith("auxhil ") and f"({build_name()})" in out
+    assert ("pure Python" in out) == (compiled_modules() == ())
+
+
+@pytest.mark.skipif(not compiled_modules(), reason="the pure-Python build: nothing compiled to compare")
+@pytest.mark.parametrize(("fidelity", "seconds"), [("hil", 8.0), ("mil", 0.3)])
+def test_the_compiled_plant_computes_what_its_source_does(tmp_path: Path, fidelity: str, seconds: float) -> None:
+    assert compiled_modules() == MODULES  # all or none: a partial build would mix two builds' classes
+    source = tmp_path / "auxhil"
+    shutil.copytree(ROOT / "auxhil", source, ignore=shutil.ignore_patterns("*.so", "*.pyd", "__pycache__"))
+    for data in ("config", "dbc"):  # the shipped parameters and databases, found beside the package
+        (tmp_path / data).symlink_to(ROOT / data)
+
+    run = tmp_path / "run"  # the probes' folder: no package beside them (``-c`` puts it first on sys.path)
+    run.mkdir()
+
+    def probe(path: Path | None) -> list[str]:
+        env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+        if path is not None:
+            env["PYTHONPATH"] = str(path)
+        out = subprocess.run([sys.executable, "-c", PROBE, fidelity, str(seconds)], capture_output=True,
+                             text=True, timeout=300, env=env, cwd=run, check=False)
+        assert out.returncode == 0, out.stderr
+        return out.stdout.split()
+
+    compiled, rows, origin = probe(None)
+    plain, plain_rows, plain_origin = probe(tmp_path)
+    assert origin.endswith((".so", ".pyd")) and plain_origin == str(source / "plant" / "plant.py")
+    assert (compiled, rows) == (plain, plain_rows)
