@@ -2,8 +2,8 @@
 exactly what its source computes.
 
 The equality test runs only in the compiled build (CI builds it after the pure-Python run): it steps the
-plant through a drive twice, once on the compiled modules and once on a copy of their source, and
-compares every output bit for bit.
+plant through shipped scenarios twice, once on the compiled modules and once on a copy of their source,
+and compares every output bit for bit.
 """
 
 from __future__ import annotations
@@ -23,27 +23,13 @@ from auxhil.compiled import MODULES, build_name, compiled_modules, stale_modules
 
 ROOT = Path(__file__).resolve().parent.parent
 
-#: steps a drive (the compressor engaging, the load stepping, the pump's valve and the steering moving)
-#: at ``FIDELITY`` and prints the outputs' SHA-256 and where the plant's module came from
+#: steps a shipped scenario and prints the outputs' SHA-256, their rows and where the plant's module came from
 PROBE = textwrap.dedent("""
     import hashlib, sys
-    from auxhil.scenario import scenario_from_data
-    from auxhil.plant.plant import build_plant
-    from auxhil.simulate import run_plant
+    from auxhil.scenario import load_scenario
+    from auxhil.simulate import run
     import auxhil.plant.plant as module
-    fidelity, seconds = sys.argv[1], float(sys.argv[2])
-    sc = scenario_from_data({
-        "duration_s": seconds, "fidelity": fidelity,
-        "inputs": {
-            "engine_speed_rpm": [[0, 800], [seconds * 0.3, 3000], [seconds * 0.6, 1500], [seconds, 2500]],
-            "electrical_load_w": [[0, 600], [seconds * 0.5, 600], [seconds * 0.5, 1800]],
-            "ac_clutch": [[0, 0], [seconds * 0.2, 0], [seconds * 0.2, 1]],
-            "ac_duty": 0.7,
-            "pump_valve_duty": [[0, 0.1], [seconds, 0.9]],
-            "steering_torque_nm": [[0, 0], [seconds * 0.4, 4], [seconds * 0.8, -4]],
-        },
-    })
-    result = run_plant(build_plant(sc.config), sc)
+    result = run(load_scenario(sys.argv[1]))
     print(hashlib.sha256(result.data.tobytes()).hexdigest(), result.data.shape[0], module.__file__)
 """)
 
@@ -81,9 +67,13 @@ def test_version_names_the_build(capsys: pytest.CaptureFixture[str]) -> None:
     assert ("pure Python" in out) == (compiled_modules() == ())
 
 
+#: the shipped drive (every device, hil), the compressor's internal control (hil), its mil sweep, the mil pump
+SCENARIOS = ("drive_cycle.yaml", "compressor_closed_loop.yaml", "fig6_1_compressor.yaml", "fig6_4_pump.yaml")
+
+
 @pytest.mark.skipif(not compiled_modules(), reason="the pure-Python build: nothing compiled to compare")
-@pytest.mark.parametrize(("fidelity", "seconds"), [("hil", 8.0), ("mil", 0.3)])
-def test_the_compiled_plant_computes_what_its_source_does(tmp_path: Path, fidelity: str, seconds: float) -> None:
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_the_compiled_plant_computes_what_its_source_does(tmp_path: Path, name: str) -> None:
     assert compiled_modules() == MODULES  # all or none: a partial build would mix two builds' classes
     source = tmp_path / "auxhil"
     shutil.copytree(ROOT / "auxhil", source, ignore=shutil.ignore_patterns("*.so", "*.pyd", "__pycache__"))
@@ -97,7 +87,8 @@ def test_the_compiled_plant_computes_what_its_source_does(tmp_path: Path, fideli
         env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
         if path is not None:
             env["PYTHONPATH"] = str(path)
-        out = subprocess.run([sys.executable, "-c", PROBE, fidelity, str(seconds)], capture_output=True,
+        scenario = str(ROOT / "config" / "scenarios" / name)
+        out = subprocess.run([sys.executable, "-c", PROBE, scenario], capture_output=True,
                              text=True, timeout=300, env=env, cwd=run, check=False)
         assert out.returncode == 0, out.stderr
         return out.stdout.split()
