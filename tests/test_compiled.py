@@ -8,8 +8,8 @@ and compares every output bit for bit.
 
 from __future__ import annotations
 
-import ast
 import os
+import runpy
 import shutil
 import subprocess
 import sys
@@ -35,10 +35,8 @@ PROBE = textwrap.dedent("""
 
 
 def test_the_build_compiles_the_modules_the_package_names() -> None:
-    tree = ast.parse((ROOT / "setup.py").read_text(encoding="utf-8"))
-    listed = next(node.value for node in tree.body if isinstance(node, ast.Assign)
-                  and any(isinstance(t, ast.Name) and t.id == "COMPILED" for t in node.targets))
-    paths = [ast.literal_eval(elt) for elt in listed.elts]  # type: ignore[attr-defined]
+    setup = runpy.run_path(str(ROOT / "setup.py"), run_name="setup_read")  # not __main__: no setup()
+    paths = setup["COMPILED"]
     assert paths == [name.replace(".", "/") + ".py" for name in MODULES]
     for path in paths:
         assert (ROOT / path).is_file(), path
