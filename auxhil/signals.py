@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Final
 
 
 @dataclass(frozen=True)
@@ -112,7 +113,8 @@ OUTPUTS: dict[str, Signal] = {
 }
 
 
-RPM_TO_RAD_S = 2.0 * math.pi / 60.0
-RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
-PA_PER_BAR = 1.0e5
-M3_S_TO_L_MIN = 60.0e3
+#: ``2 pi / 60`` and ``60 / (2 pi)`` written as literals, which the compiled build inlines where they are imported
+RPM_TO_RAD_S: Final = 0.10471975511965977
+RAD_S_TO_RPM: Final = 9.549296585513721
+PA_PER_BAR: Final = 1.0e5
+M3_S_TO_L_MIN: Final = 60.0e3

@@ -8,6 +8,7 @@ and compares every output bit for bit.
 
 from __future__ import annotations
 
+import math
 import os
 import runpy
 import shutil
@@ -20,6 +21,9 @@ import pytest
 
 from auxhil.cli import main
 from auxhil.compiled import MODULES, build_name, compiled_modules, stale_modules
+from auxhil.devices.alternator import stator
+from auxhil.devices.compressor import kernel
+from auxhil.signals import RAD_S_TO_RPM, RPM_TO_RAD_S
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -32,6 +36,19 @@ PROBE = textwrap.dedent("""
     result = run(load_scenario(sys.argv[1]))
     print(hashlib.sha256(result.data.tobytes()).hexdigest(), result.data.shape[0], module.__file__)
 """)
+
+
+def test_the_constants_written_as_literals_are_the_values_they_stand_for() -> None:
+    # a literal Final is inlined by the compiled build where it is imported; each must be, to the bit,
+    # the expression it replaces, or the two builds (and the thesis' figures) would part
+    pairs = {
+        "kernel.PI": (kernel.PI, math.pi),
+        "kernel.TWO_PI": (kernel.TWO_PI, 2.0 * math.pi),
+        "stator.TWO_PI": (stator.TWO_PI, 2.0 * math.pi),
+        "RAD_S_TO_RPM": (RAD_S_TO_RPM, 60.0 / (2.0 * math.pi)),
+        "RPM_TO_RAD_S": (RPM_TO_RAD_S, 2.0 * math.pi / 60.0),
+    }
+    assert {name: lit for name, (lit, _) in pairs.items()} == {name: value for name, (_, value) in pairs.items()}
 
 
 def test_the_build_compiles_the_modules_the_package_names() -> None:

@@ -29,7 +29,7 @@ import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, ClassVar, Literal
+from typing import Any, ClassVar, Final, Literal
 
 from auxhil.errors import ModelError
 from auxhil.lazynumpy import np
@@ -38,9 +38,9 @@ Fidelity = Literal["hil", "mil"]
 FIDELITIES: tuple[Fidelity, ...] = ("hil", "mil")
 
 #: key in ``u``: the device shaft's angular speed, rad/s
-SHAFT_SPEED = "shaft_speed_rad_s"
+SHAFT_SPEED: Final = "shaft_speed_rad_s"
 #: key in ``u``: the device shaft's angular acceleration, rad/s^2
-SHAFT_ACCEL = "shaft_accel_rad_s2"
+SHAFT_ACCEL: Final = "shaft_accel_rad_s2"
 
 Inputs = Mapping[str, float]
 Outputs = Mapping[str, float]

@@ -17,6 +17,7 @@ import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from math import isfinite
+from typing import Final
 
 from mypy_extensions import mypyc_attr
 
@@ -32,7 +33,7 @@ LOG = logging.getLogger(__name__)
 #: a device's whole state is checked for finiteness every this many ticks
 #: (its outputs every tick): a non-finite state shows in the outputs long before.
 #: Device ``i`` is checked on its runs ``n`` with ``(n + i) mod STATE_CHECK_TICKS == 0``: one at a time
-STATE_CHECK_TICKS = 16
+STATE_CHECK_TICKS: Final = 16
 
 
 @mypyc_attr(native_class=False)

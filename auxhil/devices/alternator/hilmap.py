@@ -51,6 +51,7 @@ import math
 import threading
 import time
 from dataclasses import dataclass
+from typing import Final
 
 from mypy_extensions import mypyc_attr
 
@@ -61,7 +62,7 @@ from auxhil.lazynumpy import np
 LOG = logging.getLogger(__name__)
 
 #: conduction threshold of ``a``: the line EMF peak sqrt(3) a must exceed 1
-A_CUT_IN = 1.0 / math.sqrt(3.0)
+A_CUT_IN: Final = 1.0 / math.sqrt(3.0)
 
 #: highest field-supply voltage the map's flux range assumes, V
 _FIELD_VOLTAGE_MAX_V = 18.0

@@ -39,7 +39,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import ClassVar, NamedTuple
+from typing import ClassVar, Final, NamedTuple
 
 from mypy_extensions import mypyc_attr
 
@@ -67,7 +67,7 @@ from auxhil.devices.alternator.thermal import ThermalNetwork
 from auxhil.plant.base import SHAFT_SPEED, DeviceModel, Fidelity, Inputs, MultiRate, Outputs
 
 #: ``tuple.__new__``: builds a NamedTuple state without its Python-level ``__new__`` frame (hot path)
-_new_tuple = tuple.__new__
+_new_tuple: Final = tuple.__new__
 
 #: the regulator's LIN status outputs (frame 0x11) and the other extras, with units
 EXTRA_OUTPUTS: dict[str, str] = {
@@ -289,7 +289,7 @@ class AlternatorModel(DeviceModel):
         # psi = machine.flux_linkage_wb(i_f), written out
         psi = self._mutual_h * i_f
         if self._inv_isat and i_f > 0.0:
-            psi = psi / (1.0 + (i_f * self._inv_isat) ** self._sat_n) ** self._sat_inv_n
+            psi = psi / math.pow(1.0 + math.pow(i_f * self._inv_isat, self._sat_n), self._sat_inv_n)
         averager = self._averager
         if averager is not None:
             # hil: duty-averaged field voltage, cycle-averaged bridge
@@ -367,7 +367,7 @@ class AlternatorModel(DeviceModel):
         lossy = self._lossy
         inv_na, alpha, k_hyst, k_eddy, k_stray = self._iron_k
         b = psi * inv_na
-        t_fe = k_hyst * b**alpha * fade + k_eddy * b * b * w if lossy else 0.0
+        t_fe = k_hyst * math.pow(b, alpha) * fade + k_eddy * b * b * w if lossy else 0.0
         t_st = k_stray * current_sq if lossy else 0.0
         p_fe = t_fe * w
         p_st = t_st * w

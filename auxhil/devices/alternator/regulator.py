@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Final, NamedTuple
 
 from mypy_extensions import mypyc_attr
 
@@ -199,7 +199,7 @@ def regulate(
 
 
 #: ``tuple.__new__``: builds a NamedTuple without the Python-level ``__new__`` frame (hot path)
-_new_tuple = tuple.__new__
+_new_tuple: Final = tuple.__new__
 
 
 @mypyc_attr(allow_interpreted_subclasses=True)

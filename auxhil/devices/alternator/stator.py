@@ -11,9 +11,10 @@ from __future__ import annotations
 
 import math
 from enum import Enum
-from typing import NamedTuple, Protocol
+from typing import Final, NamedTuple, Protocol
 
-TWO_PI = 2.0 * math.pi
+#: ``2.0 * math.pi`` as a literal, which the compiled build inlines where it is imported
+TWO_PI: Final = 6.283185307179586
 _C120 = math.cos(TWO_PI / 3.0)  # -1/2
 _S120 = math.sin(TWO_PI / 3.0)  # sqrt(3)/2
 

@@ -36,18 +36,18 @@ from __future__ import annotations
 
 import math
 from math import cos, expm1, log, sin
-from typing import NamedTuple
+from typing import Final, NamedTuple
 
 from mypy_extensions import mypyc_attr
 
 from auxhil.devices.compressor.kernel import PI, TWO_PI, Cylinders, Sweep
 
 #: ``tuple.__new__``: builds a NamedTuple without its generated ``__new__`` (a Python call)
-_new_tuple = tuple.__new__
+_new_tuple: Final = tuple.__new__
 #: a stretch whose valve opens within this relative volume of its start starts with the valve
 #: open (the trapped mass is on its valve limit to rounding; the polytrope between is ~1e-24 J)
-_OPEN_LO = 1.0 - 1e-12
-_OPEN_HI = 1.0 + 1e-12
+_OPEN_LO: Final = 1.0 - 1e-12
+_OPEN_HI: Final = 1.0 + 1e-12
 
 #: a Gauss point of one frame: (angle from the sweep's start, k cos(ang), k sin(ang), the weighted
 #: inertia force's cos(psi) and sin(psi) coefficients, weighted A_p (p_l - p_cc), A_p (p_r - p_cc),
@@ -146,10 +146,10 @@ def _sweep_cylinders(
                     x = log(vb / va)
                     m2 = m
                     dw = 0.0
-                dw += C * (va / m) ** ng * va * (expm1(omg * x) / omg if polytropic else x)
+                dw += C * math.pow(va / m, ng) * va * (expm1(omg * x) / omg if polytropic else x)
                 for _, kc, ks, al, be, _, qr, qc, qcc in pts:
                     vq = v_off + ca * kc - sa * ks
-                    fq = qr if vq <= vsw else qc * (vq / m) ** ng - qcc
+                    fq = qr if vq <= vsw else qc * math.pow(vq / m, ng) - qcc
                     df += abs(fq + ca * al + sa * be)
             else:  # expanding, short of the bottom dead centre
                 vsw = m * v_l  # volume at which the suction valve opens
@@ -171,10 +171,10 @@ def _sweep_cylinders(
                     x = log(vb / va)
                     m2 = m
                     dw = 0.0
-                dw += C * (va / m) ** ng * va * (expm1(omg * x) / omg if polytropic else x)
+                dw += C * math.pow(va / m, ng) * va * (expm1(omg * x) / omg if polytropic else x)
                 for _, kc, ks, al, be, ql, _, qc, qcc in pts:
                     vq = v_off + ca * kc - sa * ks
-                    fq = ql if vq >= vsw else qc * (vq / m) ** ng - qcc
+                    fq = ql if vq >= vsw else qc * math.pow(vq / m, ng) - qcc
                     df += abs(fq + ca * al + sa * be)
         append(m2)
         work += dw
@@ -193,10 +193,10 @@ def _two_stretches(
     work = fric = 0.0
     if ve != va:
         x = log(ve / va)
-        work += C * (va / m) ** ng * va * (expm1(omg * x) / omg if polytropic else x)
+        work += C * math.pow(va / m, ng) * va * (expm1(omg * x) / omg if polytropic else x)
     if ve2 != vx:
         x = log(ve2 / vx)
-        work += C * (vx / m1) ** ng * vx * (expm1(omg * x) / omg if polytropic else x)
+        work += C * math.pow(vx / m1, ng) * vx * (expm1(omg * x) / omg if polytropic else x)
     for ang, kc, ks, al, be, ql, qr, qc, qcc in pts:
         vq = v_off + ca * kc - sa * ks
         mq = m if ang <= dist else m1
@@ -205,7 +205,7 @@ def _two_stretches(
         elif vq <= mq * v_r:
             fq = qr
         else:
-            fq = qc * (vq / mq) ** ng - qcc
+            fq = qc * math.pow(vq / mq, ng) - qcc
         fric += abs(fq + ca * al + sa * be)
     return work, fric
 
@@ -313,8 +313,8 @@ class FastMeanKernel:
         self._valves = (p_l, p_r)
         cyl = self.cyl
         g = cyl.gamma
-        v_l = self.v_l = (cyl.C / p_l) ** (1.0 / g)
-        v_r = self.v_r = (cyl.C / p_r) ** (1.0 / g)
+        v_l = self.v_l = math.pow(cyl.C / p_l, 1.0 / g)
+        v_r = self.v_r = math.pow(cyl.C / p_r, 1.0 / g)
         omg = 1.0 - g
         #: the gas constants of :data:`_Gas` (without the per-frame V_off, k)
         self._gas = (cyl.C, -g, omg, abs(omg) > 1e-9, v_l, v_r, p_l, p_r, v_r / v_l, v_l / v_r)
@@ -408,7 +408,7 @@ def _stretch(g: _Gas, m: float, va: float, vb: float, compressing: bool) -> tupl
     if ve == va:
         return m_end, 0.0 + valve, gone
     x = log(ve / va)
-    work = C * (va / m) ** ng * va * (expm1(omg * x) / omg if polytropic else x)
+    work = C * math.pow(va / m, ng) * va * (expm1(omg * x) / omg if polytropic else x)
     return m_end, work + valve, gone
 
 
@@ -445,7 +445,7 @@ def sweep_instant(
         hi = va / v_r
         m = lo if lo > m else m  # on_valve_limits: min(max(m, lo), hi), NaN as the builtins
         m = hi if hi < m else m
-        p = C * (va / m) ** ng  # pressure
+        p = C * math.pow(va / m, ng)  # pressure
         p = p_l if p_l > p else p
         p = p_r if p_r < p else p
         q = area * (p - p_cc) + mp_rt * (w * w * ca + wdot * sa)  # axial_force

@@ -18,12 +18,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import Final, NamedTuple
 
-TWO_PI = 2.0 * math.pi
-PI = math.pi
+#: 2 pi and pi, written as literals (the values of ``2.0 * math.pi`` and ``math.pi``): the compiled build
+#: inlines a literal ``Final`` where a module imports it, instead of looking the name up at every use
+TWO_PI: Final = 6.283185307179586
+PI: Final = 3.141592653589793
 #: longest angle one kernel pass sweeps, rad (< pi: at most one dead centre per pass)
-MAX_SWEEP_RAD = 3.0
+MAX_SWEEP_RAD: Final = 3.0
 
 
 @dataclass(frozen=True)

@@ -42,13 +42,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from math import exp
+from typing import Final
 
 from mypy_extensions import mypyc_attr
 
 #: a cylinder within this relative volume of its suction limit has the valve open
-_OPEN = 1.0 + 1e-12
+_OPEN: Final = 1.0 + 1e-12
 #: the suction valve's drop is capped at this share of the suction pressure (choked port)
-MAX_SUCTION_DROP = 0.5
+MAX_SUCTION_DROP: Final = 0.5
 
 
 @mypyc_attr(native_class=False)
@@ -133,7 +134,7 @@ def leak(
     p_cc = lk.p_cc
     C = lk.C
     ng = -lk.gamma
-    p_r = C * v_r**ng
+    p_r = C * math.pow(v_r, ng)
     kh = K * h
     ct = math.cos(theta)
     st = math.sin(theta)
@@ -144,7 +145,7 @@ def leak(
         if m * v_l <= v * _OPEN:  # suction valve open: m on its limit V / v_l (to rounding)
             out.append(m)
             continue
-        p = p_r if m * v_r >= v else C * (v / m) ** ng  # discharge valve open: V / m <= v_r
+        p = p_r if m * v_r >= v else C * math.pow(v / m, ng)  # discharge valve open: V / m <= v_r
         dm = m * kh * (p - p_cc) / v
         out.append(m - dm)
         if dm > 0.0 and st * cp - ct * sp >= 0.0:  # sin(theta - phi) >= 0: compressing
@@ -168,11 +169,11 @@ def leak_exact(
     out = []
     for m, cp, sp in zip(mass, lk.cos_phi, lk.sin_phi):
         v = v_off + k * (ct * cp + st * sp)  # cos(theta - phi)
-        p = lk.C * (v / m) ** (-g)
+        p = lk.C * math.pow(v / m, -g)
         if p == lk.p_cc:
             out.append(m)
             continue
         a = g * K / v
         rate = a * lk.p_cc if lk.p_cc > 0.0 else a
-        out.append(m * (relax_pressure(p, lk.p_cc, rate, h) / p) ** (1.0 / g))
+        out.append(m * math.pow(relax_pressure(p, lk.p_cc, rate, h) / p, 1.0 / g))
     return tuple(out)

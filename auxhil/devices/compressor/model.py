@@ -8,7 +8,7 @@ import dataclasses
 import math
 import sys
 from collections.abc import Mapping
-from typing import Any, ClassVar, Literal, NamedTuple
+from typing import Any, ClassVar, Final, Literal, NamedTuple
 
 from mypy_extensions import mypyc_attr
 
@@ -24,7 +24,7 @@ from auxhil.plant.base import SHAFT_ACCEL, SHAFT_SPEED, DeviceModel, Fidelity, I
 from auxhil.signals import RAD_S_TO_RPM, RPM_TO_RAD_S
 
 #: ``tuple.__new__``: builds a NamedTuple state without its generated ``__new__`` (a Python call)
-_new_tuple = tuple.__new__
+_new_tuple: Final = tuple.__new__
 
 
 class CompressorState(NamedTuple):

@@ -32,7 +32,7 @@ from __future__ import annotations
 import logging
 import math
 from bisect import bisect_right
-from typing import NamedTuple
+from typing import Final, NamedTuple
 
 from mypy_extensions import mypyc_attr
 
@@ -43,7 +43,7 @@ from auxhil.signals import M3_S_TO_L_MIN, PA_PER_BAR
 LOG = logging.getLogger(__name__)
 
 #: ``tuple.__new__``: builds a NamedTuple without its Python-level ``__new__`` frame
-_new_tuple = tuple.__new__
+_new_tuple: Final = tuple.__new__
 
 
 class CircuitState(NamedTuple):
