@@ -38,17 +38,22 @@ PROBE = textwrap.dedent("""
 """)
 
 
-def test_the_constants_written_as_literals_are_the_values_they_stand_for() -> None:
+#: the constants written as literals for the compiled build, and the expressions whose values they are
+LITERALS = {
+    "kernel.PI": (kernel.PI, math.pi),
+    "kernel.TWO_PI": (kernel.TWO_PI, 2.0 * math.pi),
+    "stator.TWO_PI": (stator.TWO_PI, 2.0 * math.pi),
+    "RAD_S_TO_RPM": (RAD_S_TO_RPM, 60.0 / (2.0 * math.pi)),
+    "RPM_TO_RAD_S": (RPM_TO_RAD_S, 2.0 * math.pi / 60.0),
+}
+
+
+@pytest.mark.parametrize("name", LITERALS)
+def test_the_constants_written_as_literals_are_the_values_they_stand_for(name: str) -> None:
     # a literal Final is inlined by the compiled build where it is imported; each must be, to the bit,
     # the expression it replaces, or the two builds (and the thesis' figures) would part
-    pairs = {
-        "kernel.PI": (kernel.PI, math.pi),
-        "kernel.TWO_PI": (kernel.TWO_PI, 2.0 * math.pi),
-        "stator.TWO_PI": (stator.TWO_PI, 2.0 * math.pi),
-        "RAD_S_TO_RPM": (RAD_S_TO_RPM, 60.0 / (2.0 * math.pi)),
-        "RPM_TO_RAD_S": (RPM_TO_RAD_S, 2.0 * math.pi / 60.0),
-    }
-    assert {name: lit for name, (lit, _) in pairs.items()} == {name: value for name, (_, value) in pairs.items()}
+    literal, value = LITERALS[name]
+    assert literal == value
 
 
 def test_the_build_compiles_the_modules_the_package_names() -> None:

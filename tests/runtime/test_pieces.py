@@ -89,8 +89,6 @@ def test_joined_pieces_split_back_into_the_same_pieces_and_a_cut_string_is_refus
             pieces.split(joined[:end])
 
 
-
-
 class _MadeState:
     """Pickles through a state made anew at each pickle, as the compiled build's classes do (``__getstate__``);
     without a ``__dict__`` it is no piece of its own, but its state is."""
