@@ -22,6 +22,7 @@ MODULES = (
     "auxhil.devices.alternator.regulator",
     "auxhil.devices.pump.hil",
     "auxhil.devices.pump.circuit",
+    "auxhil.plant.belt",
     "auxhil.plant.plant",
 )
 

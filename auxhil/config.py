@@ -32,7 +32,7 @@ from auxhil.safeyaml import load_file, load_text, quote
 from auxhil.signals import INPUTS
 
 if TYPE_CHECKING:
-    from auxhil.plant.belt import BeltParams
+    from auxhil.plant.beltparams import BeltParams
 
 LOG = logging.getLogger(__name__)
 

@@ -70,7 +70,7 @@ def test_an_extension_beside_its_source_counts_as_compiled(tmp_path: Path) -> No
     (plant / "plant.py").write_text("", encoding="utf-8")
     assert compiled_modules(tmp_path) == ()
     (plant / "plant.cpython-311-x86_64-linux-gnu.so").write_bytes(b"")
-    (plant / "belt.cpython-311-x86_64-linux-gnu.so").write_bytes(b"")  # not one the build compiles
+    (plant / "coast.cpython-311-x86_64-linux-gnu.so").write_bytes(b"")  # not one the build compiles
     assert compiled_modules(tmp_path) == ("auxhil.plant.plant",)
     assert stale_modules(tmp_path) == ()
     os.utime(plant / "plant.py", (1e9, 2e9))  # the source edited after the build

@@ -23,7 +23,7 @@ from auxhil.config import (
 )
 from auxhil.devices import registry
 from auxhil.errors import ConfigError
-from auxhil.plant.belt import BeltParams
+from auxhil.plant.beltparams import BeltParams
 from auxhil.runtime.busparams import BusParams
 
 

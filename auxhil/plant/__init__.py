@@ -5,6 +5,6 @@ Registers the ``belt`` parameter section.  Devices register themselves with
 """
 
 from auxhil.config import register_section
-from auxhil.plant.belt import BeltParams
+from auxhil.plant.beltparams import BeltParams
 
 register_section("belt", BeltParams)

@@ -63,8 +63,9 @@ from auxhil.devices.alternator.regulator import (
     initial_regulator,
 )
 from auxhil.devices.alternator.stator import TWO_PI, stator_step
-from auxhil.devices.alternator.thermal import ThermalNetwork
+from auxhil.devices.alternator.thermal import FAN_EXPONENT, ThermalNetwork
 from auxhil.plant.base import SHAFT_SPEED, DeviceModel, Fidelity, Inputs, MultiRate, Outputs
+from auxhil.signals import RPM_TO_RAD_S
 
 #: ``tuple.__new__``: builds a NamedTuple state without its Python-level ``__new__`` frame (hot path)
 _new_tuple: Final = tuple.__new__
@@ -205,6 +206,14 @@ class AlternatorModel(DeviceModel):
         self._inv_c = ((1.0 / th.stator_heat_capacity_j_k, 1.0 / th.rotor_heat_capacity_j_k,
                         1.0 / th.diode_heat_capacity_j_k) if th is not None else (0.0, 0.0, 0.0))
         self._g_sr = th.stator_rotor_conductance_w_k if th is not None else 0.0
+        #: the conductances to ambient G = G_still + G_fan (w / w_ref)^FAN_EXPONENT of the stator, rotor and
+        #: rectifier (thermal.ThermalParams.conductances), written out in ``_speed_terms``: the still and fan
+        #: parts, and w_ref in rad/s
+        self._g_still = ((th.stator_still_conductance_w_k, th.rotor_still_conductance_w_k,
+                          th.diode_still_conductance_w_k) if th is not None else (0.0, 0.0, 0.0))
+        self._g_fan = ((th.stator_fan_conductance_w_k, th.rotor_fan_conductance_w_k,
+                        th.diode_fan_conductance_w_k) if th is not None else (0.0, 0.0, 0.0))
+        self._fan_w = th.fan_reference_speed_rpm * RPM_TO_RAD_S if th is not None else 1.0
         #: the iron and stray load losses (losses.IronLoss), written out in ``step`` from its constants
         self._iron = IronLoss(mp.losses, mp.pole_pairs, mp.friction_smoothing_rad_s)
         self._iron_k = self._iron.constants
@@ -418,8 +427,17 @@ class AlternatorModel(DeviceModel):
     def _speed_terms(self, w: float) -> tuple[float, float, float, float, float, float]:
         """What depends on the rotor speed ``w`` (>= 0) alone: ``(w, T_friction, tanh(w / w_s), G_s, G_r, G_d)``."""
         fade = math.tanh(w / self._friction_w)
-        net = self._network
-        g_s, g_r, g_d = net.params.conductances(w) if net is not None else (0.0, 0.0, 0.0)
+        g_s = g_r = g_d = 0.0
+        if self._network is not None:
+            # net.params.conductances(w) written out: run at nearly every frame, its call on the uncompiled
+            # parameters was 3.3 % of the compiled plant step (4 300 of 132 000 instructions, callgrind,
+            # benchmarks/instructions.py)
+            fan = math.pow(w / self._fan_w, FAN_EXPONENT)
+            still_s, still_r, still_d = self._g_still
+            fan_s, fan_r, fan_d = self._g_fan
+            g_s = still_s + fan_s * fan
+            g_r = still_r + fan_r * fan
+            g_d = still_d + fan_d * fan
         return (w, self._friction_nm * fade + self._windage * w * w, fade, g_s, g_r, g_d)
 
     def _pwm_on_fraction(self, t: float, h: float, x: AlternatorState, duty_now: float) -> tuple[float, int, float]:

@@ -32,13 +32,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Final, NamedTuple
 
 from auxhil.params import Checks
 from auxhil.signals import RPM_TO_RAD_S
 
 #: exponent of the fan conductance's speed law (forced convection, turbulent: Nu ~ Re^0.8)
-FAN_EXPONENT = 0.8
+FAN_EXPONENT: Final = 0.8
 
 
 @dataclass(frozen=True)

@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import math
 from math import cos, expm1, log, sin
-from typing import Final, NamedTuple
+from typing import Final
 
 from mypy_extensions import mypyc_attr
 
@@ -60,37 +60,15 @@ _Share = tuple[float, float, float, float]
 _Gas = tuple[float, float, float, bool, float, float, float, float, float, float, float, float, float, float]
 
 
-class _QuadPoint(NamedTuple):
-    """A Gauss point of the friction mean at a sweep of dtheta."""
-
-    #: angle from the start of the sweep, rad
-    ang: float
-    #: cos(ang), -
-    c: float
-    #: sin(ang), -
-    s: float
-    #: weight (the weights sum to 1), -
-    weight: float
-    #: w A_p, so that the force of an open valve is w A_p (p_valve - p_cc), m^2
-    wa: float
-    #: w A_p C, so that the force of a shut cylinder is qc (V/m)^-gamma - qcc, N (m^3/kg)^gamma
-    qc: float
-    #: w A_p p_cc, N
-    qcc: float
-
-
-class _FrameConstants(NamedTuple):
-    """What a mean sweep over dtheta needs that depends on dtheta alone."""
-
-    #: cos(dtheta), -
-    cd: float
-    #: sin(dtheta), -
-    sd: float
-    #: the friction's Gauss points
-    quad: tuple[_QuadPoint, ...]
-    #: real and imaginary part of the mean of exp(2 j u) over u in [0, dtheta], -
-    e_re: float
-    e_im: float
+#: a Gauss point of the friction mean at a sweep of dtheta: (angle from the sweep's start, rad; its cos and
+#: sin; weight (the weights sum to 1); w A_p, so that the force of an open valve is w A_p (p_valve - p_cc),
+#: m^2; w A_p C, so that the force of a shut cylinder is qc (V/m)^-gamma - qcc, N (m^3/kg)^gamma; w A_p p_cc,
+#: N).  Positional like :data:`_Point`: built at nearly every frame, where building NamedTuples by
+#: ``tuple.__new__`` was 2.6 % of the compiled plant step (callgrind, ``benchmarks/instructions.py``)
+_QuadPoint = tuple[float, float, float, float, float, float, float]
+#: what a mean sweep over dtheta needs that depends on dtheta alone: (cos dtheta, sin dtheta, the friction's
+#: Gauss points, the real and imaginary part of the mean of exp(2 j u) over u in [0, dtheta])
+_FrameConstants = tuple[float, float, tuple[_QuadPoint, ...], float, float]
 
 
 def _sweep_cylinders(
@@ -299,7 +277,7 @@ class FastMeanKernel:
         )
         #: (dtheta, constants of a mean sweep over dtheta): the last frame's, the next one's at a
         #: steady speed (the valve pressures are not part of it: they change nearly every frame)
-        self._frame_cache: tuple[float, _FrameConstants] = (math.nan, _new_tuple(_FrameConstants, (1, 0, (), 0, 0)))
+        self._frame_cache: tuple[float, _FrameConstants] = (math.nan, (1.0, 0.0, (), 0.0, 0.0))
         self.set_valve_pressures(cyl.p_l, cyl.p_r)
 
     def set_valve_pressures(self, p_l: float, p_r: float) -> None:
@@ -325,13 +303,13 @@ class FastMeanKernel:
         """What a mean sweep over ``dtheta`` needs that depends on ``dtheta`` alone (2 + 2 K libm calls)."""
         cd = cos(dtheta)
         sd = sin(dtheta)
-        points = []
+        points: list[_QuadPoint] = []
         for xi, wq, wa, qc, qcc in self._quad_consts:
             ang = xi * dtheta
-            points.append(_new_tuple(_QuadPoint, (ang, cos(ang), sin(ang), wq, wa, qc, qcc)))
+            points.append((ang, cos(ang), sin(ang), wq, wa, qc, qcc))
         # mean over the sweep of exp(2 j u), u in [0, dtheta]: (exp(2 j dtheta) - 1) / (2 j dtheta)
         # = (sin(2 dtheta) + j (1 - cos(2 dtheta))) / (2 dtheta) = (sin cos + j sin^2)(dtheta) / dtheta
-        return _new_tuple(_FrameConstants, (cd, sd, tuple(points), sd * cd / dtheta, sd * sd / dtheta))
+        return (cd, sd, tuple(points), sd * cd / dtheta, sd * sd / dtheta)
 
     def __call__(
         self, theta: float, dtheta: float, mass: tuple[float, ...], alpha: float, w: float, wdot: float
