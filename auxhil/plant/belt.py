@@ -25,6 +25,8 @@ from __future__ import annotations
 import math
 from typing import Final, NamedTuple
 
+from mypy_extensions import mypyc_attr
+
 from auxhil.plant.beltparams import BeltParams
 from auxhil.plant.engine import crank_torque_nm, fuel_cut
 from auxhil.signals import RPM_TO_RAD_S
@@ -43,6 +45,7 @@ class BeltState(NamedTuple):
     fuel_cut: bool = False
 
 
+@mypyc_attr(allow_interpreted_subclasses=True)  # compiled: still copyable and picklable (reloads, batches)
 class Belt:
     """Stiff belt.  Pure: ``crank(...)`` and ``advance(...)`` return new states."""
 
