@@ -128,6 +128,7 @@ def test_sighup_reloads_a_valid_file_and_refuses_an_invalid_one(tmp_path: Path, 
         while "reloaded parameters" not in line:
             line = proc.stderr.readline()
             assert line, "the daemon ended"
+            assert "reload refused" not in line, line  # a failure, not a wait for a line that never comes
         write_config(path, {"pump.efficiency": 9.0})
         proc.send_signal(signal.SIGHUP)
         while "reload refused" not in line:
