@@ -12,7 +12,7 @@ from pathlib import Path
 
 #: the modules the compiled build compiles (``setup.py`` reads them from here): those of the hil plant's
 #: step by its profile (the compressor's kernel and step, the alternator's step, map and regulator, the
-#: pump, the plant's own loop); nothing else is worth compiling
+#: pump, the belt, the plant's own loop); nothing else is worth compiling
 MODULES = (
     "auxhil.devices.compressor.fast",
     "auxhil.devices.compressor.leakage",

@@ -428,7 +428,7 @@ class AlternatorModel(DeviceModel):
         """What depends on the rotor speed ``w`` (>= 0) alone: ``(w, T_friction, tanh(w / w_s), G_s, G_r, G_d)``."""
         fade = math.tanh(w / self._friction_w)
         g_s = g_r = g_d = 0.0
-        if self._network is not None:
+        if self._thermal:
             # net.params.conductances(w) written out: run at nearly every frame, its call on the uncompiled
             # parameters was 3.3 % of the compiled plant step (4 300 of 132 000 instructions, callgrind,
             # benchmarks/instructions.py)
